@@ -1,0 +1,46 @@
+# The README's commands. Everything is set up from scratch with python3, pip and make only.
+#   make demo   the main job (closed-loop evaluation of every filter mode)
+#   make test   lint, all tests, colcon build + colcon test, Dockerfile lint
+#   make bench  benchmarks, one JSON object per line
+#   make setup  (idempotent) the .venv with every pinned dependency and the four packages
+
+VENV   := .venv
+PY     := $(VENV)/bin/python
+PIP    := $(PY) -m pip --disable-pip-version-check
+STAMP  := $(VENV)/.setup-complete
+PKGS   := we_filter hand_tracker robot_policy sim_robot
+SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py) tests/support/setup.py
+
+.PHONY: setup demo test bench lint format clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt requirements-mediapipe.txt $(SETUPS)
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PIP) install --quiet pip==24.2
+	$(PIP) install --quiet -r requirements.txt
+	# Without its dependencies: they would pull opencv-contrib-python and jax (see requirements.txt).
+	$(PIP) install --quiet --no-deps -r requirements-mediapipe.txt
+	$(PIP) install --quiet --no-deps --no-build-isolation --use-pep517 \
+		$(foreach p,$(PKGS),-e ros2_ws/src/$(p)) -e tests/support
+	touch $(STAMP)
+
+demo: setup
+	$(VENV)/bin/we_demo --out out/demo
+
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: setup
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+
+test: lint
+	$(PY) -m pytest
+
+bench: setup
+	@for f in bench/*.py; do $(PY) $$f || exit 1; done
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log out

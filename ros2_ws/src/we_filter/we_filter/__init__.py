@@ -1,0 +1,1 @@
+"""we_filter package."""

@@ -1,0 +1,1 @@
+"""pytest plugin: install the rclpy double when real rclpy is not importable."""
