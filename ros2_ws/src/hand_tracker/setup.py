@@ -24,5 +24,9 @@ setup(
     description="MediaPipe hand tracking that turns an operator's palm pose and aperture into an end-effector twist and gripper command.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "hand_tracker_node = hand_tracker.hand_tracker_node:main",
+        ],
+    },
 )

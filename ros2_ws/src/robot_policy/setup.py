@@ -24,5 +24,9 @@ setup(
     description="Autonomous pick-and-place planner that proposes the robot's twist and gripper action.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "robot_policy_node = robot_policy.robot_policy_node:main",
+        ],
+    },
 )

@@ -24,5 +24,10 @@ setup(
     description="PyBullet Franka Panda stand-in for the arm, its task monitor, and the closed-loop evaluation.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "sim_robot_node = sim_robot.sim_robot_node:main",
+            "we_eval = sim_robot.evaluation.cli:main",
+        ],
+    },
 )

@@ -24,5 +24,11 @@ setup(
     description="WE-Filter (work-energy) shared-control filter, its baselines, metrics, ROS 2 node and rosbag replay.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "we_filter_node = we_filter.we_filter_node:main",
+            "we_filter_replay = we_filter.replay:main",
+            "we_demo = we_filter.demo:main",
+        ],
+    },
 )
