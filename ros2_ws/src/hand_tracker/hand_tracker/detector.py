@@ -1,0 +1,94 @@
+"""Hand landmark detectors: the protocol the tracker needs, and MediaPipe's Hands behind it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import HandTrackerError
+
+__all__ = ["HandLandmarks", "LandmarkDetector", "MediaPipeHandDetector"]
+
+
+@dataclass(frozen=True)
+class HandLandmarks:
+    """One detected hand: 21 landmarks (21, 3) in MediaPipe's normalised image coordinates
+    (x / width, y / height, z relative to the wrist on the scale of x), the handedness label
+    ("Left" or "Right", as MediaPipe names it for a mirrored image) and its score in [0, 1]."""
+
+    points: npt.NDArray[np.float64]
+    handedness: str = ""
+    score: float = 1.0
+
+
+@runtime_checkable
+class LandmarkDetector(Protocol):
+    """Anything that finds one hand in an RGB image (H, W, 3) uint8, or returns None."""
+
+    def detect(self, frame_rgb: npt.NDArray[np.uint8]) -> HandLandmarks | None: ...
+
+
+class MediaPipeHandDetector:
+    """MediaPipe 0.10.21 `solutions.hands.Hands`, one hand, in tracking (video) mode by default.
+
+    static_image_mode: False for streams (the palm detector runs only when tracking is lost);
+        True for unrelated photographs. model_complexity: 0 (lite) or 1 (full).
+    min_detection_confidence, min_tracking_confidence: MediaPipe's thresholds in [0, 1].
+    """
+
+    def __init__(
+        self,
+        static_image_mode: bool = False,
+        model_complexity: int = 1,
+        min_detection_confidence: float = 0.5,
+        min_tracking_confidence: float = 0.5,
+    ) -> None:
+        if model_complexity not in (0, 1):
+            raise HandTrackerError(f"model_complexity must be 0 or 1, got {model_complexity!r}")
+        for name, value in (
+            ("min_detection_confidence", min_detection_confidence),
+            ("min_tracking_confidence", min_tracking_confidence),
+        ):
+            if not 0.0 <= value <= 1.0:
+                raise HandTrackerError(f"{name} must be in [0, 1], got {value!r}")
+        try:
+            import mediapipe as mp
+        except ImportError as err:
+            raise HandTrackerError(
+                "MediaPipe is not importable; install mediapipe==0.10.21 (see "
+                f"requirements-mediapipe.txt): {err}"
+            ) from err
+        self._hands: Any = mp.solutions.hands.Hands(
+            static_image_mode=static_image_mode,
+            max_num_hands=1,
+            model_complexity=model_complexity,
+            min_detection_confidence=min_detection_confidence,
+            min_tracking_confidence=min_tracking_confidence,
+        )
+
+    def detect(self, frame_rgb: npt.NDArray[np.uint8]) -> HandLandmarks | None:
+        """The most confident hand in `frame_rgb`, or None."""
+        result = self._hands.process(frame_rgb)
+        if not result.multi_hand_landmarks:
+            return None
+        points = np.array(
+            [(p.x, p.y, p.z) for p in result.multi_hand_landmarks[0].landmark], dtype=np.float64
+        )
+        label, score = "", 1.0
+        if result.multi_handedness:
+            category = result.multi_handedness[0].classification[0]
+            label, score = str(category.label), float(category.score)
+        return HandLandmarks(points=points, handedness=label, score=score)
+
+    def close(self) -> None:
+        """Release MediaPipe's graph."""
+        self._hands.close()
+
+    def __enter__(self) -> MediaPipeHandDetector:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,194 @@
+"""What the hand_tracker node does per frame, without ROS: messages as plain data.
+
+A frame (a sensor_msgs/Image as `ImageData`, or a BGR array from an OpenCV source) goes through
+the `HandTracker`; the result is everything the node publishes for it, stamped with the frame's
+time. Bad input never escapes: it becomes a `FrameOutput` with a zero twist, zero gripper
+velocity, `tracked=False` and a `refusal` message for the node to log; the clutch is released,
+so tracking re-anchors on the next good frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .annotate import annotate
+from .detector import LandmarkDetector, MediaPipeHandDetector
+from .errors import HandTrackerError
+from .image import ImageData, bgr_to_image, image_to_bgr, image_to_depth
+from .mapping import TwistMapping
+from .palm import PalmModel
+from .tracker import HandObservation, HandTracker, Smoothing
+
+__all__ = ["FrameOutput", "HandTrackerSession", "SessionConfig", "build_tracker"]
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """robot_frame: frame id of the twist. camera_frame: frame id of the hand pose when the image
+    has none (OpenCV sources). publish_image: produce the annotated image. depth_scale: metres
+    per unit of a 16UC1 depth image. depth_max_age_s: a depth image is used for a colour frame
+    only when their stamps differ by at most this much (s)."""
+
+    robot_frame: str = "panda_link0"
+    camera_frame: str = "hand_camera_optical_frame"
+    publish_image: bool = False
+    depth_scale: float = 0.001
+    depth_max_age_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("robot_frame", "camera_frame"):
+            if not str(getattr(self, name)).strip():
+                raise HandTrackerError(f"{name} must not be empty")
+        if not (math.isfinite(self.depth_scale) and self.depth_scale > 0.0):
+            raise HandTrackerError(f"depth_scale must be > 0, got {self.depth_scale!r}")
+        if not (math.isfinite(self.depth_max_age_s) and self.depth_max_age_s >= 0.0):
+            raise HandTrackerError(f"depth_max_age_s must be >= 0 s, got {self.depth_max_age_s!r}")
+
+
+@dataclass(frozen=True)
+class FrameOutput:
+    """Everything published for one frame.
+
+    stamp_ns: the frame's time (ns), for every header. twist (6,) in `twist_frame_id`
+    (human_twist); gripper_velocity (m/s, human_gripper); tracked (hand_tracked: the clutch is
+    engaged); position and orientation (xyzw) in `pose_frame_id` (hand_pose), None when no hand;
+    annotated (hand_image) when enabled; refusal: why the frame was refused, else None.
+    """
+
+    stamp_ns: int
+    twist: npt.NDArray[np.float64]
+    twist_frame_id: str
+    gripper_velocity: float
+    tracked: bool
+    pose_frame_id: str
+    position: npt.NDArray[np.float64] | None = None
+    orientation: npt.NDArray[np.float64] | None = None
+    annotated: ImageData | None = None
+    refusal: str | None = None
+    observation: HandObservation | None = None
+
+
+def build_tracker(
+    params: Mapping[str, Any], detector: LandmarkDetector | None = None
+) -> HandTracker:
+    """A `HandTracker` from the node's flat parameters (names as in docs/hand_tracker.md).
+
+    Without `detector`, MediaPipe in tracking mode with the detector parameters.
+    """
+    try:
+        if detector is None:
+            detector = MediaPipeHandDetector(
+                static_image_mode=False,
+                model_complexity=int(params["model_complexity"]),
+                min_detection_confidence=float(params["min_detection_confidence"]),
+                min_tracking_confidence=float(params["min_tracking_confidence"]),
+            )
+        return HandTracker(
+            detector,
+            palm=PalmModel(
+                horizontal_fov_deg=float(params["horizontal_fov_deg"]),
+                palm_size_m=float(params["palm_size_m"]),
+                closed_ratio=float(params["aperture_closed_ratio"]),
+                open_ratio=float(params["aperture_open_ratio"]),
+            ),
+            mapping=TwistMapping(
+                axis_map=str(params["axis_map"]),
+                linear_gain=float(params["linear_gain"]),
+                angular_gain=float(params["angular_gain"]),
+                gripper_gain=float(params["gripper_gain"]),
+                dead_band_linear=float(params["dead_band_linear"]),
+                dead_band_angular=float(params["dead_band_angular"]),
+                dead_band_gripper=float(params["dead_band_gripper"]),
+                max_linear_speed=float(params["max_linear_speed"]),
+                max_angular_speed=float(params["max_angular_speed"]),
+                max_gripper_speed=float(params["max_gripper_speed"]),
+            ),
+            smoothing=Smoothing(
+                min_cutoff=float(params["min_cutoff"]),
+                beta=float(params["beta"]),
+                d_cutoff=float(params["d_cutoff"]),
+            ),
+            max_frame_gap_s=float(params["max_frame_gap_s"]),
+            max_hand_speed=float(params["max_hand_speed"]),
+            engage_frames=int(params["engage_frames"]),
+        )
+    except KeyError as err:
+        raise HandTrackerError(f"missing hand tracker parameter {err.args[0]!r}") from err
+
+
+class HandTrackerSession:
+    """Per-frame logic of the node: conversion, tracking, refusal handling, depth pairing."""
+
+    def __init__(self, tracker: HandTracker, config: SessionConfig | None = None) -> None:
+        self.tracker = tracker
+        self.config = config if config is not None else SessionConfig()
+        self._depth: tuple[int, npt.NDArray[np.float64]] | None = None
+
+    def on_depth(self, image: ImageData, stamp_ns: int) -> str | None:
+        """Keep an aligned depth image for the colour frames near `stamp_ns`; a refusal or None."""
+        try:
+            self._depth = (int(stamp_ns), image_to_depth(image, self.config.depth_scale))
+        except HandTrackerError as err:
+            self._depth = None
+            return f"depth image refused: {err}"
+        return None
+
+    def on_image(self, image: ImageData, stamp_ns: int, frame_id: str = "") -> FrameOutput:
+        """Process a sensor_msgs/Image (bgr8, rgb8 or mono8) stamped `stamp_ns`."""
+        try:
+            frame = image_to_bgr(image)
+        except HandTrackerError as err:
+            return self._refuse(stamp_ns, frame_id, f"image refused: {err}")
+        return self.on_frame(frame, stamp_ns, frame_id)
+
+    def on_frame(self, frame_bgr: Any, stamp_ns: int, frame_id: str = "") -> FrameOutput:
+        """Process a BGR (H, W, 3) uint8 frame taken at `stamp_ns` (ns)."""
+        try:
+            obs = self.tracker.process(frame_bgr, int(stamp_ns) * 1e-9, self._depth_for(stamp_ns))
+        except (HandTrackerError, TypeError) as err:
+            return self._refuse(stamp_ns, frame_id, f"frame refused: {err}")
+        annotated = None
+        if self.config.publish_image:
+            annotated = bgr_to_image(annotate(frame_bgr, obs))
+        return FrameOutput(
+            stamp_ns=int(stamp_ns),
+            twist=obs.twist.copy(),
+            twist_frame_id=self.config.robot_frame,
+            gripper_velocity=obs.gripper_velocity,
+            tracked=obs.engaged,
+            pose_frame_id=frame_id or self.config.camera_frame,
+            position=obs.position.copy() if obs.detected else None,
+            orientation=obs.orientation.copy() if obs.detected else None,
+            annotated=annotated,
+            observation=obs,
+        )
+
+    def _depth_for(self, stamp_ns: int) -> npt.NDArray[np.float64] | None:
+        if self._depth is None:
+            return None
+        depth_stamp, depth = self._depth
+        if abs(int(stamp_ns) - depth_stamp) * 1e-9 > self.config.depth_max_age_s:
+            return None
+        return depth
+
+    def _refuse(self, stamp_ns: Any, frame_id: str, reason: str) -> FrameOutput:
+        self.tracker.reset()
+        try:
+            stamp = int(stamp_ns)
+        except (TypeError, ValueError):
+            stamp = 0
+        return FrameOutput(
+            stamp_ns=stamp,
+            twist=np.zeros(6),
+            twist_frame_id=self.config.robot_frame,
+            gripper_velocity=0.0,
+            tracked=False,
+            pose_frame_id=frame_id or self.config.camera_frame,
+            refusal=reason,
+        )

@@ -1,0 +1,169 @@
+"""Frozen configuration of the pick-and-place planner (base frame ``panda_link0``).
+
+Positions in metres, quaternions (x, y, z, w) as in ROS, speeds in m/s and rad/s, gains in 1/s,
+times in seconds. The defaults match the sim_robot scene: the utensil's grasp point in the holder
+and the release point above the bin, with the gripper pointing down.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from robot_policy.errors import PolicyError
+from robot_policy.pose_error import as_unit_quaternion
+
+__all__ = ["GRIPPER_DOWN_XYZW", "PlannerConfig"]
+
+GRIPPER_DOWN_XYZW = (1.0, 0.0, 0.0, 0.0)  # tool z along -z of the base: pi about x
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as err:
+        raise PolicyError(f"{name} must be a number, got {value!r}") from err
+    if not math.isfinite(number):
+        raise PolicyError(f"{name} must be finite, got {value!r}")
+    return number
+
+
+def _vector(name: str, value: Any, size: int) -> tuple[float, ...]:
+    try:
+        items = tuple(value)
+    except TypeError as err:
+        raise PolicyError(f"{name} must be a sequence of {size} numbers, got {value!r}") from err
+    if len(items) != size:
+        raise PolicyError(f"{name} must have {size} entries, got {len(items)}: {value!r}")
+    return tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Goals, noise, gains, limits and phase-switching tolerances of the planner.
+
+    Waypoints: ``pick_position`` + ``approach_height`` (above the pick pose), the pick pose,
+    ``lift_height`` above it, the same height above the place pose (carry), the place pose (above
+    the bin). ``goal_noise`` is the half-width (m) of the uniform error drawn per axis, per
+    episode from ``seed``, on the pick and the place positions: what the planner believes.
+    ``reach_radius`` bounds the distance from ``reach_center`` (the shoulder) to the wrist, which
+    is ``tool_length`` behind the tool centre point along the tool z axis; ``min_goal_height``
+    keeps goals above the table.
+    """
+
+    pick_position: tuple[float, float, float] = (0.55, -0.15, 0.16)
+    pick_orientation: tuple[float, float, float, float] = GRIPPER_DOWN_XYZW
+    place_position: tuple[float, float, float] = (0.45, 0.30, 0.30)
+    place_orientation: tuple[float, float, float, float] = GRIPPER_DOWN_XYZW
+    approach_height: float = 0.12
+    lift_height: float = 0.20
+    goal_noise: float = 0.02
+    seed: int = 0
+    k_position: float = 3.0
+    k_orientation: float = 3.0
+    k_gripper: float = 5.0
+    max_linear_speed: float = 0.25
+    max_approach_speed: float = 0.1
+    max_angular_speed: float = 1.0
+    max_gripper_speed: float = 0.08
+    position_tolerance: float = 0.01
+    fine_position_tolerance: float = 0.004
+    orientation_tolerance: float = 0.05
+    open_width: float = 0.08
+    closed_width: float = 0.0
+    open_threshold: float = 0.075
+    grasp_settle_time: float = 0.3
+    stall_time: float = 0.2
+    stall_width: float = 0.0005
+    release_time: float = 0.6
+    reach_center: tuple[float, float, float] = (0.0, 0.0, 0.333)
+    reach_radius: float = 0.855
+    tool_length: float = 0.2104
+    min_goal_height: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("pick_position", "place_position", "reach_center"):
+            object.__setattr__(self, name, _vector(name, getattr(self, name), 3))
+        for name in ("pick_orientation", "place_orientation"):
+            quat = as_unit_quaternion(name, _vector(name, getattr(self, name), 4))
+            object.__setattr__(self, name, tuple(float(v) for v in quat))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise PolicyError(f"seed must be a non-negative int, got {self.seed!r}")
+        positive = (
+            "approach_height",
+            "lift_height",
+            "k_position",
+            "k_orientation",
+            "k_gripper",
+            "max_linear_speed",
+            "max_approach_speed",
+            "max_angular_speed",
+            "max_gripper_speed",
+            "position_tolerance",
+            "fine_position_tolerance",
+            "orientation_tolerance",
+            "open_width",
+            "open_threshold",
+            "grasp_settle_time",
+            "stall_time",
+            "stall_width",
+            "release_time",
+            "reach_radius",
+        )
+        for name in positive:
+            value = _finite(name, getattr(self, name))
+            if value <= 0.0:
+                raise PolicyError(f"{name} must be > 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        for name in ("goal_noise", "closed_width", "tool_length", "min_goal_height"):
+            value = _finite(name, getattr(self, name))
+            if value < 0.0:
+                raise PolicyError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        if not self.closed_width < self.open_threshold <= self.open_width:
+            raise PolicyError(
+                f"need closed_width < open_threshold <= open_width, got {self.closed_width}, "
+                f"{self.open_threshold}, {self.open_width}"
+            )
+        if self.max_approach_speed > self.max_linear_speed:
+            raise PolicyError(
+                f"max_approach_speed {self.max_approach_speed} exceeds max_linear_speed "
+                f"{self.max_linear_speed}"
+            )
+        for name, position, orientation in self.nominal_waypoints():
+            self._check_reach(name, position, orientation)
+
+    def nominal_waypoints(self) -> tuple[tuple[str, np.ndarray, tuple[float, ...]], ...]:
+        """(name, position (3,), orientation) of every goal before the noise is drawn."""
+        pick = np.asarray(self.pick_position)
+        place = np.asarray(self.place_position)
+        carry_z = pick[2] + self.lift_height
+        return (
+            ("above_pick", pick + [0.0, 0.0, self.approach_height], self.pick_orientation),
+            ("pick", pick, self.pick_orientation),
+            ("lift", pick + [0.0, 0.0, self.lift_height], self.pick_orientation),
+            ("carry", np.array([place[0], place[1], carry_z]), self.place_orientation),
+            ("place", place, self.place_orientation),
+        )
+
+    def _check_reach(self, name: str, position: np.ndarray, orientation: tuple[float, ...]) -> None:
+        # The goal must stay reachable for every draw of the noise, hence the worst-case corner.
+        slack = self.goal_noise * math.sqrt(3.0)
+        x, y, z, w = orientation
+        tool_z = np.array([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)])
+        wrist = position - self.tool_length * tool_z
+        distance = float(np.linalg.norm(wrist - np.asarray(self.reach_center)))
+        if distance + slack > self.reach_radius:
+            raise PolicyError(
+                f"{name} goal {position.round(3).tolist()} is out of reach: its wrist is "
+                f"{distance:.3f} m (+{slack:.3f} m noise) from the shoulder "
+                f"{list(self.reach_center)}, beyond reach_radius {self.reach_radius} m"
+            )
+        if position[2] - self.goal_noise < self.min_goal_height:
+            raise PolicyError(
+                f"{name} goal {position.round(3).tolist()} is below min_goal_height "
+                f"{self.min_goal_height} m (with {self.goal_noise} m noise)"
+            )

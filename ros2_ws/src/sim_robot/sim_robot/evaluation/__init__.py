@@ -1,0 +1,1 @@
+"""Closed-loop evaluation: simulated operators, planner, filter and PyBullet arm (Table I)."""

@@ -1,0 +1,192 @@
+"""bag_io: rosbag2 reading and atomic writing with Jazzy types, and message conversion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+from we_filter.bag_io import (
+    DIAGNOSTIC_ARRAY,
+    FLOAT64,
+    FLOAT64_MULTI_ARRAY,
+    TWIST,
+    TWIST_STAMPED,
+    TYPESTORE,
+    BagWriter,
+    bag_topics,
+    debug_msg,
+    diagnostics_msg,
+    float64_msg,
+    read_bag,
+    time_msg,
+    twist_msg,
+    twist_stamped_msg,
+)
+from we_filter.errors import WEFilterError
+from we_filter.parameters import SessionConfig
+from we_filter.session import FilterSession
+from we_filter.stamped import (
+    StampedTwist,
+    scalar_from_float64,
+    stamp_to_ns,
+    twist_from_msg,
+    twist_from_twist_stamped,
+)
+
+S = 1_000_000_000
+TWIST_VEC = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
+
+
+def write_bag(path, records, topics=None, storage="mcap"):
+    topics = topics or {"/a": TWIST_STAMPED, "/b": FLOAT64}
+    with BagWriter(path, topics, storage=storage) as bag:
+        for topic, t, msg in records:
+            bag.write(topic, t, msg)
+    return path
+
+
+def test_time_msg_splits_nanoseconds_into_sec_and_nanosec():
+    stamp = time_msg(3 * S + 7)
+    assert (stamp.sec, stamp.nanosec) == (3, 7)
+    assert stamp_to_ns(stamp) == 3 * S + 7
+
+
+def test_twist_stamped_round_trips_through_cdr():
+    plain = StampedTwist(5 * S + 11, "panda_link0", TWIST_VEC)
+    raw = TYPESTORE.serialize_cdr(twist_stamped_msg(plain), TWIST_STAMPED)
+    back = twist_from_twist_stamped(TYPESTORE.deserialize_cdr(raw, TWIST_STAMPED))
+    assert back.stamp_ns == plain.stamp_ns
+    assert back.frame_id == "panda_link0"
+    np.testing.assert_array_equal(back.twist, TWIST_VEC)
+
+
+def test_plain_twist_and_float64_convert_with_the_callers_stamp():
+    assert twist_from_msg(twist_msg(TWIST_VEC), 9, "").stamp_ns == 9
+    np.testing.assert_array_equal(twist_from_msg(twist_msg(TWIST_VEC), 9).twist, TWIST_VEC)
+    assert scalar_from_float64(float64_msg(0.25), 4).value == 0.25
+
+
+def _one_step_session():
+    s = FilterSession(SessionConfig(mode="mda"))
+    s.on_robot_twist(StampedTwist(S, "panda_link0", TWIST_VEC), S)
+    return s, s.on_human_twist(StampedTwist(S + 1, "panda_link0", TWIST_VEC * 0.5), S + 1)
+
+
+def test_debug_message_carries_the_labelled_layout_and_data():
+    _, out = _one_step_session()
+    msg = debug_msg(out.debug)
+    raw = TYPESTORE.serialize_cdr(msg, FLOAT64_MULTI_ARRAY)
+    back = TYPESTORE.deserialize_cdr(raw, FLOAT64_MULTI_ARRAY)
+    assert [d.label for d in back.layout.dim] == ["e_R,e_c,W_c,accepted", "vx,vy,vz,wx,wy,wz"]
+    assert [(d.size, d.stride) for d in back.layout.dim] == [(4, 24), (6, 6)]
+    np.testing.assert_array_equal(back.data, out.debug.data())
+
+
+def test_diagnostics_message_has_one_status_with_the_counters():
+    s, _ = _one_step_session()
+    msg = diagnostics_msg(s.diagnostics(2 * S), "we_filter: filter")
+    back = TYPESTORE.deserialize_cdr(
+        TYPESTORE.serialize_cdr(msg, DIAGNOSTIC_ARRAY), DIAGNOSTIC_ARRAY
+    )
+    (status,) = back.status
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.name == "we_filter: filter"
+    assert values["mode"] == "mda"
+    assert values["twist_steps"] == "1"
+    assert stamp_to_ns(back.header.stamp) == 2 * S
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_written_bag_reads_back_in_recorded_order(tmp_path, storage):
+    records = [
+        ("/a", S, twist_stamped_msg(StampedTwist(S, "f", TWIST_VEC))),
+        ("/b", 2 * S, float64_msg(0.5)),
+        ("/a", 3 * S, twist_stamped_msg(StampedTwist(3 * S, "f", -TWIST_VEC))),
+    ]
+    path = write_bag(tmp_path / "bag", records, storage=storage)
+    got = list(read_bag(path, {"/a": TWIST_STAMPED, "/b": FLOAT64}))
+    assert [(r.topic, r.log_time_ns) for r in got] == [("/a", S), ("/b", 2 * S), ("/a", 3 * S)]
+    assert got[1].msg.data == 0.5
+    with Reader(path) as reader:
+        assert reader.metadata["storage_identifier"] == storage
+        assert reader.metadata["version"] == 9
+
+
+def test_written_bag_declares_jazzy_types_and_hashes(tmp_path):
+    path = write_bag(tmp_path / "bag", [])
+    with Reader(path) as reader:
+        conn = {c.topic: c for c in reader.connections}["/a"]
+    assert conn.msgtype == TWIST_STAMPED
+    assert conn.digest == TYPESTORE.hash_rihs01(TWIST_STAMPED)
+    assert bag_topics(path) == {"/a": TWIST_STAMPED, "/b": FLOAT64}
+
+
+def test_read_bag_refuses_a_topic_of_the_wrong_type(tmp_path):
+    path = write_bag(tmp_path / "bag", [], topics={"/a": TWIST})
+    with pytest.raises(WEFilterError, match="'/a'.*geometry_msgs/msg/Twist, expected"):
+        list(read_bag(path, {"/a": TWIST_STAMPED}))
+
+
+def test_read_bag_refuses_a_missing_required_topic(tmp_path):
+    path = write_bag(tmp_path / "bag", [])
+    with pytest.raises(WEFilterError, match="lacks topic.*/c"):
+        list(read_bag(path, {"/c": TWIST_STAMPED}, required=["/c"]))
+
+
+def test_read_bag_refuses_a_missing_bag(tmp_path):
+    with pytest.raises(WEFilterError, match="does not exist"):
+        list(read_bag(tmp_path / "nope", {}))
+
+
+def test_read_bag_refuses_a_corrupt_bag(tmp_path):
+    records = [("/b", k * S, float64_msg(k)) for k in range(1, 50)]
+    path = write_bag(tmp_path / "bag", records)
+    data_file = next(path.glob("*.mcap"))
+    data_file.write_bytes(data_file.read_bytes()[:200])
+    with pytest.raises(WEFilterError, match="bag"):
+        list(read_bag(path, {"/b": FLOAT64}))
+
+
+def test_read_bag_refuses_a_directory_without_metadata(tmp_path):
+    (tmp_path / "bag").mkdir()
+    with pytest.raises(WEFilterError, match="cannot open bag"):
+        list(read_bag(tmp_path / "bag", {}))
+
+
+def test_writer_leaves_nothing_behind_when_the_block_fails(tmp_path):
+    target = tmp_path / "out"
+    with pytest.raises(RuntimeError), BagWriter(target, {"/b": FLOAT64}) as bag:
+        bag.write("/b", S, float64_msg(1.0))
+        raise RuntimeError("boom")
+    assert not target.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_writer_refuses_an_existing_output(tmp_path):
+    (tmp_path / "out").mkdir()
+    with pytest.raises(WEFilterError, match="exists already"), BagWriter(tmp_path / "out", {}):
+        pass
+
+
+def test_writer_refuses_an_undeclared_topic_and_leaves_nothing(tmp_path):
+    with (
+        pytest.raises(WEFilterError, match="not declared"),
+        BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag,
+    ):
+        bag.write("/c", S, float64_msg(1.0))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_writer_refuses_a_non_jazzy_type(tmp_path):
+    with pytest.raises(WEFilterError, match="not Jazzy"):
+        BagWriter(tmp_path / "out", {"/b": "my_msgs/msg/Thing"})
+
+
+def test_writer_is_deterministic(tmp_path):
+    records = [("/b", k * S, float64_msg(k / 3)) for k in range(1, 20)]
+    (tmp_path / "1").mkdir()
+    (tmp_path / "2").mkdir()
+    a = write_bag(tmp_path / "1" / "bag", records)
+    b = write_bag(tmp_path / "2" / "bag", records)
+    assert (a / "bag.mcap").read_bytes() == (b / "bag.mcap").read_bytes()
+    assert (a / "metadata.yaml").read_text() == (b / "metadata.yaml").read_text()

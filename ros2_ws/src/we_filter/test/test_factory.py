@@ -1,0 +1,70 @@
+"""make_filter builds every mode of docs/conventions.md with clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from we_filter import MIGFilter, OCIPFilter, PassThrough, WEFilter, WEFilterError
+from we_filter.factory import MODES, make_filter, mode_parameters
+
+
+def test_modes_are_the_conventions_modes():
+    assert MODES == ("we", "mda", "ocip_robot", "mig", "passthrough")
+
+
+@pytest.mark.parametrize(
+    ("mode", "cls", "post"),
+    [
+        ("we", WEFilter, None),
+        ("mda", OCIPFilter, "zero"),
+        ("ocip_robot", OCIPFilter, "robot"),
+        ("mig", MIGFilter, "zero"),
+        ("passthrough", PassThrough, None),
+    ],
+)
+def test_make_filter_builds_the_mode(mode, cls, post):
+    f = make_filter(mode, dof=4)
+    assert type(f) is cls
+    assert f.dof == 4
+    if post is not None:
+        assert f.post_rejection == post
+
+
+def test_make_filter_passes_parameters():
+    f = make_filter("we", dof=2, tolerance=[0.0, 0.1], e_bound=0.5)
+    assert f.e_bound == 0.5
+    np.testing.assert_array_equal(f.tolerance, [0.0, 0.1])
+
+
+def test_mda_with_component_scope():
+    f = make_filter("mda", scope="component")
+    res = f.step([0.1] + [0.0] * 6, [0.1] + [-0.1] * 6)
+    assert res.accepted[0]
+    assert not res.accepted[1:].any()
+
+
+def test_unknown_mode_names_the_modes():
+    with pytest.raises(WEFilterError, match="unknown filter mode 'wee'.*we, mda"):
+        make_filter("wee")
+
+
+def test_unknown_parameter_names_it_and_the_allowed_ones():
+    with pytest.raises(WEFilterError, match="does not take parameter.*e_bound.*takes: scope"):
+        make_filter("mda", e_bound=1.0)
+
+
+def test_parameter_fixed_by_the_mode_is_refused():
+    with pytest.raises(WEFilterError, match="post_rejection"):
+        make_filter("ocip_robot", post_rejection="zero")
+
+
+def test_bad_parameter_value_raises_we_filter_error():
+    with pytest.raises(WEFilterError, match="tolerance"):
+        make_filter("we", tolerance=-1.0)
+
+
+def test_mode_parameters_lists_the_keywords():
+    assert mode_parameters("we") == ("m_r", "m_h", "e_bound", "tolerance", "bounds")
+    assert "post_rejection" in mode_parameters("mig")
+    assert "post_rejection" not in mode_parameters("mda")

@@ -1,0 +1,249 @@
+"""The filter node's parameters: one specification shared by the node and the replay tool.
+
+Each :class:`ParameterSpec` gives a parameter's name, ROS type, default, range and meaning. The node
+turns the specs into ``rcl_interfaces/ParameterDescriptor`` declarations; the replay tool checks its
+``-p NAME:=VALUE`` arguments with :func:`check_parameter`, which applies the same type and range
+rules as rclpy Jazzy (a DOUBLE refuses an int, range endpoints pass with relative tolerance 1e-6).
+:class:`SessionConfig` is the frozen result; the session's constructor validates it further by
+building the filters (``we_filter.factory.make_filter``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from we_filter.core import DEFAULT_TOLERANCE
+from we_filter.errors import WEFilterError
+
+__all__ = [
+    "NODE_MODES",
+    "OUTPUT_STAMPS",
+    "PARAMETERS",
+    "ParameterSpec",
+    "SessionConfig",
+    "check_parameter",
+]
+
+NODE_MODES = ("we", "mda", "ocip_robot", "passthrough")
+OUTPUT_STAMPS = ("now", "human")
+
+# rclpy compares floating-point range endpoints with this relative tolerance.
+_RANGE_REL_TOL = 1e-6
+
+
+@dataclass(frozen=True, slots=True)
+class ParameterSpec:
+    """One node parameter.
+
+    ``kind`` is the ROS parameter type: ``"double"``, ``"integer"``, ``"string"`` or ``"bool"``.
+    ``bounds`` is the inclusive ``(from_value, to_value)`` range of a number, ``choices`` the
+    allowed strings. ``read_only`` parameters can only be set at start-up.
+    """
+
+    name: str
+    kind: str
+    default: Any
+    description: str
+    bounds: tuple[float, float] | tuple[int, int] | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+
+    @property
+    def constraints(self) -> str:
+        """Human-readable constraints (the descriptor's ``additional_constraints``)."""
+        if self.choices is not None:
+            return "one of " + ", ".join(self.choices)
+        if self.bounds is not None:
+            return f"in [{self.bounds[0]}, {self.bounds[1]}]"
+        return ""
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec(
+        "mode",
+        "string",
+        "we",
+        "Filter: we (WE-Filter), mda (OCIP, zero post-rejection), ocip_robot (OCIP, robot "
+        "post-rejection), passthrough (human action unchanged). Changing it resets the state.",
+        choices=NODE_MODES,
+    ),
+    ParameterSpec("m_r", "double", 0.5, "Robot mass m_R of the impact model (kg).", (1e-3, 1e3)),
+    ParameterSpec(
+        "m_h",
+        "double",
+        0.5,
+        "Human (operator) mass m_H of the impact model (effort only).",
+        (0.0, 1e3),
+    ),
+    ParameterSpec(
+        "e_bound",
+        "double",
+        1.0,
+        "Bound on the coefficient of restitution e_R for an admissible human action.",
+        (0.0, 1e3),
+    ),
+    ParameterSpec(
+        "tolerance",
+        "double",
+        float(DEFAULT_TOLERANCE),
+        "Tolerance tol of Eq. 2 (m/s, rad/s): the disagreement that counts as noise.",
+        (0.0, 1.0),
+    ),
+    ParameterSpec(
+        "robot_timeout_s",
+        "double",
+        0.2,
+        "A robot twist (or gripper) input older than this (s) is stale: the output is zero.",
+        (0.01, 10.0),
+    ),
+    ParameterSpec(
+        "human_timeout_s",
+        "double",
+        0.2,
+        "Dead-man: a human input older than this (s) stops the arm with one zero and holds.",
+        (0.01, 10.0),
+    ),
+    ParameterSpec(
+        "max_linear",
+        "double",
+        0.5,
+        "Limit on the norm of the output linear velocity (m/s); direction is preserved.",
+        (0.0, 10.0),
+    ),
+    ParameterSpec(
+        "max_angular",
+        "double",
+        1.0,
+        "Limit on the norm of the output angular velocity (rad/s); direction is preserved.",
+        (0.0, 20.0),
+    ),
+    ParameterSpec(
+        "max_gripper",
+        "double",
+        0.1,
+        "Limit on the magnitude of the output gripper opening velocity (m/s).",
+        (0.0, 1.0),
+    ),
+    ParameterSpec(
+        "frame_id",
+        "string",
+        "panda_link0",
+        "Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: "
+        "take the first frame seen.",
+    ),
+    ParameterSpec(
+        "output_stamp",
+        "string",
+        "now",
+        "Stamp of the filtered twist: now (node clock at publication, as MoveIt Servo needs) or "
+        "human (the human input's stamp).",
+        choices=OUTPUT_STAMPS,
+    ),
+    ParameterSpec(
+        "human_input_stamped",
+        "bool",
+        True,
+        "human_twist is geometry_msgs/TwistStamped; false: plain geometry_msgs/Twist "
+        "(teleop_twist_joy, spacenav), stamped on arrival with an empty frame.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "diagnostics_window",
+        "integer",
+        100,
+        "Number of recent filter steps over which diagnostics report the acceptance ratio.",
+        (1, 100_000),
+    ),
+)
+
+_SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETERS}
+
+_KIND_TYPES: dict[str, type] = {"double": float, "integer": int, "string": str, "bool": bool}
+
+
+def _within(value: float, low: float, high: float) -> bool:
+    if low <= value <= high:
+        return True
+    return math.isclose(value, low, rel_tol=_RANGE_REL_TOL) or math.isclose(
+        value, high, rel_tol=_RANGE_REL_TOL
+    )
+
+
+def check_parameter(name: str, value: Any) -> Any:
+    """Return ``value`` if it is valid for parameter ``name``, else raise :class:`WEFilterError`.
+
+    Types are exact, as in rclpy: a ``double`` refuses ``1`` (write ``1.0``), an ``integer``
+    refuses ``True``.
+    """
+    spec = _SPECS.get(name)
+    if spec is None:
+        known = ", ".join(_SPECS)
+        raise WEFilterError(f"unknown parameter {name!r} (known: {known})")
+    expected = _KIND_TYPES[spec.kind]
+    if type(value) is not expected:
+        hint = " (write it with a decimal point, e.g. 1.0)" if spec.kind == "double" else ""
+        raise WEFilterError(
+            f"parameter {name!r} = {value!r} has type {type(value).__name__}, "
+            f"expected {spec.kind}{hint}"
+        )
+    if spec.kind == "double" and not math.isfinite(value):
+        raise WEFilterError(f"parameter {name!r} = {value!r} is not finite")
+    if spec.bounds is not None and not _within(value, *spec.bounds):
+        raise WEFilterError(f"parameter {name!r} = {value!r} is not {spec.constraints}")
+    if spec.choices is not None and value not in spec.choices:
+        raise WEFilterError(f"parameter {name!r} = {value!r} is not {spec.constraints}")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class SessionConfig:
+    """The node's parameter values, checked against :data:`PARAMETERS` on construction."""
+
+    mode: str = _SPECS["mode"].default
+    m_r: float = _SPECS["m_r"].default
+    m_h: float = _SPECS["m_h"].default
+    e_bound: float = _SPECS["e_bound"].default
+    tolerance: float = _SPECS["tolerance"].default
+    robot_timeout_s: float = _SPECS["robot_timeout_s"].default
+    human_timeout_s: float = _SPECS["human_timeout_s"].default
+    max_linear: float = _SPECS["max_linear"].default
+    max_angular: float = _SPECS["max_angular"].default
+    max_gripper: float = _SPECS["max_gripper"].default
+    frame_id: str = _SPECS["frame_id"].default
+    output_stamp: str = _SPECS["output_stamp"].default
+    human_input_stamped: bool = _SPECS["human_input_stamped"].default
+    diagnostics_window: int = _SPECS["diagnostics_window"].default
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            check_parameter(f.name, getattr(self, f.name))
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> SessionConfig:
+        """Defaults overridden by ``values`` (parameter name to value); every value is checked."""
+        for name, value in values.items():
+            check_parameter(name, value)
+        return cls(**dict(values))
+
+    def with_changes(self, changes: Mapping[str, Any]) -> SessionConfig:
+        """A copy with ``changes`` applied, checked; ``read_only`` parameters refuse a change."""
+        for name, value in changes.items():
+            check_parameter(name, value)
+            if _SPECS[name].read_only and value != getattr(self, name):
+                raise WEFilterError(
+                    f"parameter {name!r} is read-only: set it at start-up (got {value!r})"
+                )
+        return replace(self, **dict(changes))
+
+    @property
+    def filter_parameters(self) -> dict[str, Any]:
+        """The parameters that define the filters; changing any of them resets the state."""
+        return {"mode": self.mode, "m_r": self.m_r, "m_h": self.m_h, "e_bound": self.e_bound,
+                "tolerance": self.tolerance}  # fmt: skip
+
+    def as_parameters(self) -> dict[str, Any]:
+        """Parameter name to value, in :data:`PARAMETERS` order."""
+        return {spec.name: getattr(self, spec.name) for spec in PARAMETERS}

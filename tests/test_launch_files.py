@@ -1,0 +1,223 @@
+"""Launch files, parameter files and the compose file name only things that exist.
+
+`launch` and `launch_ros` are not installable here, so launch files are read with `ast`, never
+imported (the launch_testing tests in tests/ros run them for real in the ROS 2 image).
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+NAMESPACE = "teleop"
+NODE_NAMES = {"we_filter", "hand_tracker", "robot_policy", "sim_robot"}
+NODE_OF_PACKAGE = {name: f"{name}_node" for name in NODE_NAMES}
+PARAMS_FILE = re.compile(r"/ros2_ws/install/(\w+)/share/\1/config/([\w.-]+\.yaml)$")
+
+
+def _all_launch_files(workspace) -> list[tuple[object, Path]]:
+    return [(package, path) for package in workspace.packages for path in package.launch_files]
+
+
+def test_the_pipeline_launch_files_exist(workspace):
+    names = {path.name for path in workspace.package("we_filter").launch_files}
+    assert {"teleop_sim.launch.py", "replay.launch.py", "we_filter.launch.py"} <= names
+
+
+def test_every_launch_file_defines_generate_launch_description(workspace):
+    missing = []
+    for _, path in _all_launch_files(workspace):
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        functions = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+        if "generate_launch_description" not in functions:
+            missing.append(str(path))
+    assert not missing, f"no generate_launch_description() in {missing}"
+
+
+def test_every_launched_node_names_an_installed_executable_of_its_package(workspace):
+    problems = []
+    for _, path in _all_launch_files(workspace):
+        for node in workspace_launch_nodes(workspace, path):
+            where = f"{path.name}:{node.line}"
+            if node.package is None or node.executable is None:
+                problems.append(f"{where}: package and executable must be string literals")
+            elif node.package not in {p.name for p in workspace.packages}:
+                problems.append(f"{where}: package {node.package!r} is not in the workspace")
+            elif node.executable not in workspace.package(node.package).console_scripts:
+                problems.append(
+                    f"{where}: {node.package} has no console script {node.executable!r} "
+                    f"(setup.py has {sorted(workspace.package(node.package).console_scripts)})"
+                )
+    assert not problems, "\n".join(problems)
+
+
+def test_every_launched_node_has_its_conventional_name(workspace):
+    wrong = [
+        f"{path.name}:{node.line}: {node.executable} named {node.name!r}"
+        for _, path in _all_launch_files(workspace)
+        for node in workspace_launch_nodes(workspace, path)
+        if node.executable in NODE_OF_PACKAGE.values()
+        and node.name not in (None, node.executable.removesuffix("_node"))
+    ]
+    assert not wrong, f"node names must follow docs/conventions.md: {wrong}"
+
+
+def test_every_ros2_run_in_a_launch_file_names_an_existing_executable(workspace):
+    problems = []
+    for package in workspace.packages:
+        for path, refs in package.launch_references.items():
+            for cmd in refs.processes:
+                if cmd[:2] == ("ros2", "run"):
+                    pkg, exe = cmd[2], cmd[3]
+                    if exe not in workspace.package(pkg).console_scripts:
+                        problems.append(f"{path.name}: ros2 run {pkg} {exe}")
+    assert not problems, f"no such executable: {problems}"
+
+
+def test_every_parameter_file_a_launch_file_names_exists(workspace):
+    missing = []
+    for package in workspace.packages:
+        for path, refs in package.launch_references.items():
+            candidates = refs.shared_packages | {package.name}
+            for literal in refs.string_literals:
+                if not literal.endswith(".yaml"):
+                    continue
+                if not any(
+                    (workspace.package(p).path / "config" / literal).is_file() for p in candidates
+                ):
+                    missing.append(f"{path.name}: {literal}")
+    assert not missing, f"parameter files named by launch files but absent: {missing}"
+
+
+def workspace_launch_nodes(workspace, path: Path):
+    for package in workspace.packages:
+        if path in package.launch_references:
+            return package.launch_references[path].nodes
+    raise KeyError(path)
+
+
+def _compose(workspace) -> dict:
+    return yaml.safe_load((workspace.root / "docker" / "compose.yaml").read_text(encoding="utf-8"))
+
+
+def _compose_words(service: dict) -> list[str]:
+    command = service.get("command", [])
+    words = command.split() if isinstance(command, str) else list(command)
+    if words[:2] == ["bash", "-c"]:
+        words = words[2].split()
+    return words
+
+
+def test_every_compose_node_service_runs_an_existing_executable_in_the_namespace(workspace):
+    services = _compose(workspace)["services"]
+    nodes = {name: s for name, s in services.items() if name in NODE_NAMES}
+    assert set(nodes) == NODE_NAMES, "compose.yaml must run each of the four nodes as a service"
+    for name, service in nodes.items():
+        words = _compose_words(service)
+        run = words.index("run") if "run" in words else -1
+        assert words[run - 1 : run + 3] == ["ros2", "run", name, NODE_OF_PACKAGE[name]], words
+        assert NODE_OF_PACKAGE[name] in workspace.package(name).console_scripts
+        assert f"__ns:=/{NAMESPACE}" in words
+
+
+def test_every_parameter_file_compose_names_exists_in_the_sources(workspace):
+    for name, service in _compose(workspace)["services"].items():
+        for word in _compose_words(service):
+            match = PARAMS_FILE.search(word)
+            if match:
+                package, filename = match.groups()
+                source = workspace.package(package).path / "config" / filename
+                assert source.is_file(), f"compose service {name} reads {word}: no {source}"
+
+
+def _config_files(workspace):
+    return [(package, path) for package in workspace.packages for path in package.config_files]
+
+
+def test_every_parameter_file_parses_with_ros_parameters_per_node(workspace):
+    problems = []
+    for package, path in _config_files(workspace):
+        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if not isinstance(document, dict) or not document:
+            problems.append(f"{path}: not a mapping of node names")
+            continue
+        for key, section in document.items():
+            if not isinstance(section, dict) or set(section) != {"ros__parameters"}:
+                problems.append(f"{path}: {key!r} must hold exactly 'ros__parameters'")
+    assert not problems, "\n".join(problems)
+
+
+def _matches_node_in_namespace(key: str, node: str) -> bool:
+    """Whether a parameter-file key applies to /teleop/<node> (rcl's wildcard rules)."""
+    return key in ("/**", f"/**/{node}", f"/{NAMESPACE}/{node}", f"/{NAMESPACE}/*")
+
+
+def test_every_parameter_file_applies_to_its_node_in_the_teleop_namespace(workspace):
+    problems = []
+    for package, path in _config_files(workspace):
+        node = path.stem
+        for key in yaml.safe_load(path.read_text(encoding="utf-8")):
+            if not _matches_node_in_namespace(str(key), node):
+                problems.append(
+                    f"{path.name}: key {key!r} does not match /{NAMESPACE}/{node}; use '/**/{node}'"
+                )
+    assert not problems, "\n".join(problems)
+
+
+def _flatten(parameters: dict, prefix: str = "") -> dict[str, object]:
+    flat = {}
+    for key, value in parameters.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def declared_parameter_names(package) -> set[str]:
+    """Parameter names a package's node declares, read from its sources with `ast`.
+
+    A name counts when it is the literal first argument of `declare_parameter(...)`, of a
+    `ParameterSpec(...)`-like table entry (a call whose name ends in "Spec"), or the literal first
+    element of a tuple given to `declare_parameters(...)`.
+    """
+    names = {"use_sim_time"}  # every rclpy node declares it
+    for path in package.module_files:
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
+            func = call.func
+            called = func.id if isinstance(func, ast.Name) else getattr(func, "attr", "")
+            first = call.args[0] if call.args else None
+            if called == "declare_parameter" or called.endswith("Spec"):
+                if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                    names.add(first.value)
+            elif called == "declare_parameters" and len(call.args) > 1:
+                for element in ast.walk(call.args[1]):
+                    if isinstance(element, ast.Tuple) and element.elts:
+                        head = element.elts[0]
+                        if isinstance(head, ast.Constant) and isinstance(head.value, str):
+                            names.add(head.value)
+    return names
+
+
+def test_every_parameter_in_a_parameter_file_is_declared_by_the_node(workspace):
+    problems = []
+    for package, path in _config_files(workspace):
+        declared = declared_parameter_names(package)
+        for section in yaml.safe_load(path.read_text(encoding="utf-8")).values():
+            for name in _flatten(section["ros__parameters"]):
+                if name not in declared:
+                    problems.append(f"{path.name}: {name!r} is not declared by {package.name}")
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("node", sorted(NODE_NAMES))
+def test_every_node_has_its_own_launch_and_parameter_file(workspace, node):
+    package = workspace.package(node)
+    assert (package.path / "launch" / f"{node}.launch.py").is_file()
+    assert (package.path / "config" / f"{node}.yaml").is_file()
