@@ -19,7 +19,6 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-
 from hand_tracker.detector import MediaPipeHandDetector  # noqa: E402
 from hand_tracker.image import bgr_to_image  # noqa: E402
 from hand_tracker.session import HandTrackerSession  # noqa: E402
@@ -46,7 +45,10 @@ def hand_close_up(folder: Path) -> np.ndarray:
             image = cv2.imread(str(path))
             hand = detector.detect(np.ascontiguousarray(image[:, :, ::-1]))
             if hand is not None:
-                u, v = hand.points[:, 0].mean() * image.shape[1], hand.points[:, 1].mean() * image.shape[0]
+                u, v = (
+                    hand.points[:, 0].mean() * image.shape[1],
+                    hand.points[:, 1].mean() * image.shape[0],
+                )
                 side = 2.0 * np.ptp(hand.points[:, 1]) * image.shape[0]
                 box = cv2.getRectSubPix(image, (int(side), int(side)), (float(u), float(v)))
                 return cv2.resize(box, (HEIGHT // 2, HEIGHT // 2), interpolation=cv2.INTER_CUBIC)

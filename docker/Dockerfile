@@ -66,4 +66,4 @@ RUN source "/opt/ros/${ROS_DISTRO}/setup.bash" \
     && chmod +x "${WE_FILTER_ROOT}/docker/entrypoint.sh" "${WE_FILTER_ROOT}/docker/run_ros_tests.sh"
 
 ENTRYPOINT ["/opt/we_filter/docker/entrypoint.sh"]
-CMD ["ros2", "launch", "we_filter", "teleop_sim.launch.py", "gui:=false"]
+CMD ["ros2", "launch", "sim_robot", "teleop_sim.launch.py", "gui:=false"]

@@ -9,7 +9,8 @@
 # Settings (host environment): FILTER_MODE (we | mda | ocip_robot | mig | passthrough, default we),
 # HAND_MEDIA_DIR (host folder mounted read-only at /media, default ../media, i.e. media/ in the
 # repository), HAND_SOURCE (video file, image folder or device index as the hand tracker sees it,
-# default /media/hand.mp4), USE_SIM_TIME (true: sim_robot publishes /clock, every node follows it),
+# default /media/hand.mp4), HAND_SOURCE_LOOP (restart the video at its end, default true; a
+# camera ignores it), USE_SIM_TIME (true: sim_robot publishes /clock, every node follows it),
 # ROS_DOMAIN_ID (default 0).
 name: we_filter
 
@@ -38,7 +39,7 @@ services:
       - --params-file
       - /opt/we_filter/ros2_ws/install/sim_robot/share/sim_robot/config/sim_robot.yaml
       - -p
-      - use_sim_time:=${USE_SIM_TIME:-false}
+      - publish_clock:=${USE_SIM_TIME:-false}
 
   robot_policy:
     <<: *ros-node
@@ -87,7 +88,8 @@ services:
       - >-
         exec ros2 run hand_tracker hand_tracker_node --ros-args -r __ns:=/teleop
         --params-file /opt/we_filter/ros2_ws/install/hand_tracker/share/hand_tracker/config/hand_tracker.yaml
-        -p source:="$${HAND_SOURCE}" -p use_sim_time:=${USE_SIM_TIME:-false}
+        -p source:="$${HAND_SOURCE}" -p source_loop:=${HAND_SOURCE_LOOP:-true}
+        -p use_sim_time:=${USE_SIM_TIME:-false}
 
   test:
     <<: *ros-node

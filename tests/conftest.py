@@ -171,7 +171,7 @@ class Workspace:
 
     @property
     def real_ros_test_files(self) -> list[Path]:
-        """tests/ros: the launch_testing tests, run in the ROS 2 image against we_filter's launch."""
+        """tests/ros: the launch_testing tests, run in the ROS 2 image on we_filter's launch."""
         return sorted((self.root / "tests" / "ros").rglob("*.py"))
 
     def package(self, name: str) -> PackageSources:

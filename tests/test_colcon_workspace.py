@@ -40,9 +40,9 @@ def test_launch_and_parameter_files_are_installed_as_in_the_sources(workspace, n
     share = INSTALL / name / "share" / name
     for folder, sources in (("launch", package.launch_files), ("config", package.config_files)):
         installed = sorted(p.name for p in (share / folder).glob("*"))
-        assert installed == sorted(p.name for p in sources), (
-            f"{share / folder} differs from the sources: a stale build? run colcon build again"
-        )
+        assert installed == sorted(
+            p.name for p in sources
+        ), f"{share / folder} differs from the sources: a stale build? run colcon build again"
 
 
 @pytest.mark.parametrize("name", PACKAGES)

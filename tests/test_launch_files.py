@@ -24,8 +24,8 @@ def _all_launch_files(workspace) -> list[tuple[object, Path]]:
 
 
 def test_the_pipeline_launch_files_exist(workspace):
-    names = {path.name for path in workspace.package("we_filter").launch_files}
-    assert {"teleop_sim.launch.py", "replay.launch.py", "we_filter.launch.py"} <= names
+    assert (workspace.package("sim_robot").path / "launch" / "teleop_sim.launch.py").is_file()
+    assert (workspace.package("we_filter").path / "launch" / "replay.launch.py").is_file()
 
 
 def test_every_launch_file_defines_generate_launch_description(workspace):
@@ -82,7 +82,11 @@ def test_every_parameter_file_a_launch_file_names_exists(workspace):
     missing = []
     for package in workspace.packages:
         for path, refs in package.launch_references.items():
-            candidates = refs.shared_packages | {package.name}
+            candidates = (
+                refs.shared_packages
+                | {package.name}
+                | {node.package for node in refs.nodes if node.package}
+            )
             for literal in refs.string_literals:
                 if not literal.endswith(".yaml"):
                     continue
@@ -140,7 +144,7 @@ def _config_files(workspace):
 
 def test_every_parameter_file_parses_with_ros_parameters_per_node(workspace):
     problems = []
-    for package, path in _config_files(workspace):
+    for _, path in _config_files(workspace):
         document = yaml.safe_load(path.read_text(encoding="utf-8"))
         if not isinstance(document, dict) or not document:
             problems.append(f"{path}: not a mapping of node names")
@@ -158,7 +162,7 @@ def _matches_node_in_namespace(key: str, node: str) -> bool:
 
 def test_every_parameter_file_applies_to_its_node_in_the_teleop_namespace(workspace):
     problems = []
-    for package, path in _config_files(workspace):
+    for _, path in _config_files(workspace):
         node = path.stem
         for key in yaml.safe_load(path.read_text(encoding="utf-8")):
             if not _matches_node_in_namespace(str(key), node):

@@ -60,11 +60,14 @@ BUILD_ONLY_MODULES = {"setuptools"}  # setup.py; colcon's ament_python build bri
 # Declared on purpose although no import names them, each with the reason.
 DECLARED_WITHOUT_IMPORT = {
     "we_filter": {
-        "ros2bag": "replay.launch.py and tests/ros run `ros2 bag play` / `ros2 bag record`",
-        "rosbag2_storage_mcap": "the replay bags are mcap",
-        "ros2launch": "tests/ros and the README run `ros2 launch`",
+        "rosbag2_storage_mcap": "replay.launch.py records mcap",
+        "ros2launch": "its launch files are run with `ros2 launch`",
     },
+    "sim_robot": {"ros2launch": "its launch files are run with `ros2 launch`"},
 }
+# tests/ros runs the whole pipeline, so it counts as a test of sim_robot, the package at the top of
+# the dependency graph (sim_robot depends on the three others; a dependency cycle breaks colcon).
+REAL_ROS_TESTS_PACKAGE = "sim_robot"
 
 
 def _manifest(workspace, name):
@@ -133,7 +136,7 @@ def test_every_runtime_import_is_an_exec_dependency(workspace, name):
 def test_every_test_import_is_a_test_or_exec_dependency(workspace, name):
     package = workspace.package(name)
     files = package.test_files
-    if name == "we_filter":
+    if name == REAL_ROS_TESTS_PACKAGE:
         files = files + workspace.real_ros_test_files
     keys, unknown = _keys_for(package.imports(files), name)
     assert not unknown, f"{name}: test imports with no rosdep key known to this test: {unknown}"
@@ -146,7 +149,7 @@ def test_every_test_import_is_a_test_or_exec_dependency(workspace, name):
 def test_every_declared_dependency_is_used(workspace, name):
     package = workspace.package(name)
     files = package.module_files + package.launch_files + package.test_files
-    if name == "we_filter":
+    if name == REAL_ROS_TESTS_PACKAGE:
         files = files + workspace.real_ros_test_files
     used = set(_keys_for(package.imports(files), name)[0]) | _launch_keys(package)
     manifest = _manifest(workspace, name)
@@ -174,9 +177,9 @@ def test_pip_only_libraries_are_pinned_in_requirements_and_not_declared_as_keys(
         for module in sorted(set(imports) & set(PIP_ONLY_MODULES)):
             distribution = PIP_ONLY_MODULES[module]
             assert distribution in pins, f"{package.name} imports {module}: pin {distribution}"
-            assert module not in declared and distribution not in declared, (
-                f"{package.name}/package.xml declares pip-only {distribution}: it has no rosdep key"
-            )
+            assert (
+                not {module, distribution} & declared
+            ), f"{package.name}/package.xml declares pip-only {distribution}: it has no rosdep key"
 
 
 def test_product_code_never_imports_the_rclpy_double(workspace):

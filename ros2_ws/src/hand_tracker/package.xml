@@ -7,9 +7,27 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Not rosdep keys at the needed versions, so installed by pip, pinned in requirements.txt
+       (`make setup`, and the pip step of docker/Dockerfile): mediapipe==0.10.21 (the last release
+       that bundles its hand models), installed without its own dependencies, plus absl-py, attrs,
+       flatbuffers and protobuf; opencv-python-headless==4.10.0.84 provides cv2 there. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+
+  <!-- launch/ -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

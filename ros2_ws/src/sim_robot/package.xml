@@ -7,9 +7,36 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Not a rosdep key at the needed version, so installed by pip, pinned in requirements.txt
+       (`make setup`, and the pip step of docker/Dockerfile): pybullet==3.2.7, which ships
+       pybullet_data (the Panda, table and tray models). -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>we_filter</exec_depend>
+  <exec_depend>robot_policy</exec_depend>
+
+  <!-- launch/: sim_robot.launch.py, and teleop_sim.launch.py, the whole pipeline (so sim_robot,
+       the top of the dependency graph, also runs hand_tracker) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
+  <exec_depend>hand_tracker</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- tests/ros (launch_testing in the ROS 2 image) -->
+  <test_depend>launch_testing</test_depend>
+  <test_depend>ament_index_python</test_depend>
+  <test_depend>python3-opencv</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -7,9 +7,30 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Not a rosdep key at the needed version, so installed by pip, pinned in requirements.txt
+       (`make setup`, and the pip step of docker/Dockerfile): rosbags==0.10.9, with which
+       we_filter.bag_io and we_filter_replay read and write bags without ROS. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <!-- launch/: we_filter.launch.py, and replay.launch.py, which runs ros2 bag play/record (mcap) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
+  <exec_depend>ros2bag</exec_depend>
+  <exec_depend>rosbag2_storage_mcap</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -25,10 +25,6 @@ class Context:
         self._ros_args = RosArgs()
         self._graph = Graph()
 
-    @property
-    def handle(self):
-        raise NotImplementedError("rclpy.context.Context.handle needs the C library")
-
     def init(
         self,
         args: list[str] | None = None,
@@ -89,6 +85,8 @@ class Context:
         return self._domain_id
 
 
-mark_unimplemented(Context, ["track_node", "untrack_node", "destroy"], owner="rclpy.context.Context")
+mark_unimplemented(
+    Context, ["handle", "track_node", "untrack_node", "destroy"], owner="rclpy.context.Context"
+)
 
 __getattr__ = module_getattr("rclpy.context", [])

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .unimplemented import module_getattr
+from .unimplemented import mark_unimplemented, module_getattr
 
 __all__ = ["Duration", "Infinite"]
 
@@ -68,10 +68,9 @@ class Duration:
     def from_msg(cls, msg) -> Duration:
         return cls(seconds=msg.sec, nanoseconds=msg.nanosec)
 
-    def get_c_duration(self):
-        raise NotImplementedError("rclpy.duration.Duration.get_c_duration needs the C library")
-
 
 Infinite = Duration(nanoseconds=2**63 - 1)
+
+mark_unimplemented(Duration, ["get_c_duration"], owner="rclpy.duration.Duration")
 
 __getattr__ = module_getattr("rclpy.duration", [])

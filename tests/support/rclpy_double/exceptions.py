@@ -1,5 +1,7 @@
 """rclpy.exceptions (Jazzy): the same classes, constructors and messages."""
 
+# ruff: noqa: N818  (rclpy's own exception names)
+
 from __future__ import annotations
 
 from .unimplemented import module_getattr
@@ -117,9 +119,7 @@ class InvalidParameterValueException(ParameterException):
 
 class ParameterImmutableException(ParameterException):
     def __init__(self, parameter_name: str) -> None:
-        ParameterException.__init__(
-            self, "Attempted to modify read-only parameter", parameter_name
-        )
+        ParameterException.__init__(self, "Attempted to modify read-only parameter", parameter_name)
 
 
 class ParameterUninitializedException(ParameterException):

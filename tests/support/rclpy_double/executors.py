@@ -9,6 +9,8 @@ in the spinning thread: the order differs from a thread pool, the semantics a te
 (no callback runs outside spin, every ready callback runs) do not.
 """
 
+# ruff: noqa: N818  (rclpy's own exception names)
+
 from __future__ import annotations
 
 import threading
@@ -100,10 +102,10 @@ class Executor:
     def _collect_ready(self) -> list:
         ready = []
         for node in self.get_nodes():
-            ready += [("timer", t, node) for t in list(node._timers) if t.is_ready()]
-            ready += [("sub", s, node) for s in list(node._subscriptions) if s._is_ready()]
-            ready += [("client", c, node) for c in list(node._clients) if c._is_ready()]
-            ready += [("service", s, node) for s in list(node._services) if s._is_ready()]
+            ready += [("timer", t, node) for t in node._timers if t.is_ready()]
+            ready += [("sub", s, node) for s in node._subscriptions if s._queue]
+            ready += [("client", c, node) for c in node._clients if c._responses]
+            ready += [("service", s, node) for s in node._services if s._requests]
         return ready
 
     def _wall_wait_hint(self) -> float | None:
@@ -208,6 +210,7 @@ class Executor:
             remaining = end - _walltime.monotonic()
 
     def spin_once_until_future_complete(self, future: Future, timeout_sec=None) -> None:
+        future.add_done_callback(lambda _: self.wake())
         try:
             item = self._next_work(timeout_sec, condition=future.done)
         except (ShutdownException, TimeoutException, ConditionReachedException):
@@ -230,6 +233,13 @@ class MultiThreadedExecutor(Executor):
         if num_threads is not None and num_threads <= 0:
             raise ValueError("num_threads must be greater than 0")
         self._num_threads = num_threads or 2
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        # rclpy's MultiThreadedExecutor swallows ExternalShutdownException in spin_once.
+        try:
+            super().spin_once(timeout_sec)
+        except ExternalShutdownException:
+            return
 
 
 mark_unimplemented(Executor, ["can_execute", "spin_once_until"], owner="rclpy.executors.Executor")

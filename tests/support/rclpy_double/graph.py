@@ -69,7 +69,7 @@ class Graph:
                     continue
                 if not _compatible(publisher.qos_profile, subscription.qos_profile):
                     continue
-                subscription._enqueue(copy.deepcopy(message))
+                subscription._enqueue(message.__deepcopy__(None))
             self.changed.notify_all()
 
     def count(self, table: dict[str, list], name: str) -> int:
@@ -110,4 +110,3 @@ class Graph:
 
 def entity_name(entity) -> str:
     return getattr(entity, "topic_name", None) or entity.srv_name
-

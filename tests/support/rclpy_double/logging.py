@@ -13,7 +13,7 @@ import time as _walltime
 from enum import IntEnum
 from typing import Any
 
-from .unimplemented import mark_unimplemented, module_getattr
+from .unimplemented import module_getattr
 
 __all__ = [
     "LoggingSeverity",
@@ -92,10 +92,9 @@ class RcutilsLogger:
                 if last is not None and now_ns < last + int(float(duration) * 1e9):
                     return False
                 state["throttle_last_ns"] = now_ns
-            if kwargs.get("skip_first"):
-                if not state.get("skipped"):
-                    state["skipped"] = True
-                    return False
+            if kwargs.get("skip_first") and not state.get("skipped"):
+                state["skipped"] = True
+                return False
         return True
 
     def log(self, message, level, **kwargs) -> bool:
@@ -143,9 +142,6 @@ class RcutilsLogger:
         return self.log(message, LoggingSeverity.FATAL, **kwargs)
 
 
-mark_unimplemented(RcutilsLogger, [], owner="rclpy.impl.rcutils_logger.RcutilsLogger")
-
-
 def get_logger(name: str) -> RcutilsLogger:
     if not name:
         raise ValueError("Logger name must not be empty.")
@@ -167,7 +163,8 @@ def _reset() -> None:
 
 
 __getattr__ = module_getattr(
-    "rclpy.logging", [
+    "rclpy.logging",
+    [
         "initialize",
         "shutdown",
         "clear_config",

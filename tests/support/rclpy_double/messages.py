@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
+from .unimplemented import mark_unimplemented
+
 __all__ = [
     "MESSAGE_PACKAGES",
     "SERVICE_PACKAGES",
@@ -45,18 +47,52 @@ SERVICE_PACKAGES = ("std_srvs",)
 
 _EMPTY_MEMBER = "structure_needs_at_least_one_member"
 
-# Transcribed from ros2/common_interfaces (jazzy) std_srvs/srv/{Empty,Trigger,SetBool}.srv:
-# the typestore ships messages only. Fields are (name, base type).
-_SERVICE_DEFINITIONS: dict[str, tuple[list[tuple[str, str]], list[tuple[str, str]]]] = {
-    # std_srvs/srv/Empty.srv: "---"
+# The typestore ships messages only, so the services are transcribed from their .srv files.
+# Each side is a list of (name, type) in .msg syntax ("bool", "string[]", "pkg/msg/Type[]"),
+# and constants are (name, type, value).
+_ServiceSide = list[tuple[str, str]]
+_SERVICE_DEFINITIONS: dict[str, tuple[_ServiceSide, _ServiceSide]] = {
+    # ros2/common_interfaces (jazzy) std_srvs/srv/Empty.srv: "---"
     "std_srvs/srv/Empty": ([], []),
-    # std_srvs/srv/Trigger.srv: "---\nbool success\nstring message"
+    # std_srvs/srv/Trigger.srv: "---" / "bool success" / "string message"
     "std_srvs/srv/Trigger": ([], [("success", "bool"), ("message", "string")]),
-    # std_srvs/srv/SetBool.srv: "bool data\n---\nbool success\nstring message"
-    "std_srvs/srv/SetBool": (
-        [("data", "bool")],
-        [("success", "bool"), ("message", "string")],
+    # std_srvs/srv/SetBool.srv: "bool data" / "---" / "bool success" / "string message"
+    "std_srvs/srv/SetBool": ([("data", "bool")], [("success", "bool"), ("message", "string")]),
+    # ros2/rcl_interfaces (jazzy) rcl_interfaces/srv/GetParameters.srv:
+    # "string[] names" / "---" / "ParameterValue[] values"
+    "rcl_interfaces/srv/GetParameters": (
+        [("names", "string[]")],
+        [("values", "rcl_interfaces/msg/ParameterValue[]")],
     ),
+    # rcl_interfaces/srv/GetParameterTypes.srv: "string[] names" / "---" / "uint8[] types"
+    "rcl_interfaces/srv/GetParameterTypes": ([("names", "string[]")], [("types", "uint8[]")]),
+    # rcl_interfaces/srv/SetParameters.srv:
+    # "Parameter[] parameters" / "---" / "SetParametersResult[] results"
+    "rcl_interfaces/srv/SetParameters": (
+        [("parameters", "rcl_interfaces/msg/Parameter[]")],
+        [("results", "rcl_interfaces/msg/SetParametersResult[]")],
+    ),
+    # rcl_interfaces/srv/SetParametersAtomically.srv:
+    # "Parameter[] parameters" / "---" / "SetParametersResult result"
+    "rcl_interfaces/srv/SetParametersAtomically": (
+        [("parameters", "rcl_interfaces/msg/Parameter[]")],
+        [("result", "rcl_interfaces/msg/SetParametersResult")],
+    ),
+    # rcl_interfaces/srv/ListParameters.srv: "uint64 DEPTH_RECURSIVE=0" / "string[] prefixes" /
+    # "uint64 depth" / "---" / "ListParametersResult result"
+    "rcl_interfaces/srv/ListParameters": (
+        [("prefixes", "string[]"), ("depth", "uint64")],
+        [("result", "rcl_interfaces/msg/ListParametersResult")],
+    ),
+    # rcl_interfaces/srv/DescribeParameters.srv:
+    # "string[] names" / "---" / "ParameterDescriptor[] descriptors"
+    "rcl_interfaces/srv/DescribeParameters": (
+        [("names", "string[]")],
+        [("descriptors", "rcl_interfaces/msg/ParameterDescriptor[]")],
+    ),
+}
+_SERVICE_CONSTANTS: dict[str, list[tuple[str, str, object]]] = {
+    "rcl_interfaces/srv/ListParameters_Request": [("DEPTH_RECURSIVE", "uint64", 0)],
 }
 
 _FLOAT_LIMITS = {"float32": 3.402823466e38, "float64": 1.7976931348623157e308}
@@ -111,6 +147,10 @@ class _Field:
         self.base = base  # primitive name or "pkg/msg/Type"
         self.bound = bound  # string bound for base strings, length for arrays/sequences
         self._resolve = resolve
+        self.slot = "_" + name
+        # Immutable defaults (numbers, strings, bytes) are shared instead of rebuilt.
+        self.constant_default = kind == "base" and "/" not in base
+        self.default_value = self._scalar_default() if self.constant_default else None
 
     # The class of a nested message, looked up lazily so definitions may refer forward.
     @property
@@ -164,14 +204,17 @@ class _Field:
         if base == "bool":
             return isinstance(value, bool)
         if base == "byte":
-            return isinstance(value, bytes) and len(value) == 1
+            return isinstance(value, bytes | bytearray) and len(value) == 1
         if base in ("string", "wstring"):
             if not isinstance(value, str):
                 return False
             return not (self.kind == "base" and self.bound and len(value) > self.bound)
         if base in _FLOAT_LIMITS:
             limit = _FLOAT_LIMITS[base]
-            return isinstance(value, float) and (math.isinf(value) or -limit <= value <= limit)
+            # rclpy's check: NaN passes (its comparisons are false), +-inf passes explicitly.
+            return isinstance(value, float) and (
+                math.isinf(value) or not (value < -limit or value > limit)
+            )
         low, high = _INT_LIMITS[base]
         return isinstance(value, int) and low <= value < high
 
@@ -214,9 +257,8 @@ class _Field:
             if self.bound and len(value) > self.bound:
                 raise self._fail(value, f"at most {self.bound} elements long")
             return value
-        is_seq = (
-            isinstance(value, (Sequence, Set, UserList))
-            and not isinstance(value, (str, UserString))
+        is_seq = isinstance(value, Sequence | Set | UserList) and not isinstance(
+            value, str | UserString
         )
         if not is_seq:
             raise self._fail(value, f"a set or sequence with each value {self._expected()}")
@@ -249,21 +291,24 @@ class _MessageBase:
 
     __slots__ = ()
     _fields: tuple[_Field, ...] = ()
+    _field_names: frozenset[str] = frozenset()
     _fields_and_field_types: dict[str, str] = {}  # noqa: RUF012 (replaced per class)
     _type_name = ""
 
     def __init__(self, **kwargs: Any) -> None:
-        names = {f.name for f in self._fields}
-        unknown = sorted(k for k in kwargs if k not in names)
-        if unknown:
-            raise AssertionError(
-                "Invalid arguments passed to constructor: " + ", ".join(unknown)
-            )
+        if kwargs:
+            unknown = kwargs.keys() - self._field_names
+            if unknown:
+                raise AssertionError(
+                    "Invalid arguments passed to constructor: " + ", ".join(sorted(unknown))
+                )
         for field in self._fields:
             if field.name in kwargs:
                 setattr(self, field.name, kwargs[field.name])
+            elif field.constant_default:
+                object.__setattr__(self, field.slot, field.default_value)
             else:
-                object.__setattr__(self, "_" + field.name, field.default())
+                object.__setattr__(self, field.slot, field.default())
 
     @classmethod
     def get_fields_and_field_types(cls) -> dict[str, str]:
@@ -284,18 +329,21 @@ class _MessageBase:
         return f"{pkg}.{_}.{name}({args})"
 
     def __deepcopy__(self, memo):
-        clone = self.__class__.__new__(self.__class__)
+        cls = self.__class__
+        clone = cls.__new__(cls)
+        get = object.__getattribute__
+        put = object.__setattr__
         for f in self._fields:
-            value = getattr(self, f.name)
-            if isinstance(value, _MessageBase):
+            value = get(self, f.slot)
+            if f.kind == "msg":
                 value = value.__deepcopy__(memo)
-            elif isinstance(value, (array.array, np.ndarray)):
-                value = value.copy() if isinstance(value, np.ndarray) else array.array(
-                    value.typecode, value
-                )
+            elif isinstance(value, np.ndarray):
+                value = value.copy()
+            elif isinstance(value, array.array):
+                value = array.array(value.typecode, value)
             elif isinstance(value, list):
                 value = [v.__deepcopy__(memo) if isinstance(v, _MessageBase) else v for v in value]
-            object.__setattr__(clone, "_" + f.name, value)
+            put(clone, f.slot, value)
         return clone
 
     def __copy__(self):
@@ -303,6 +351,9 @@ class _MessageBase:
         for f in self._fields:
             object.__setattr__(clone, "_" + f.name, getattr(self, f.name))
         return clone
+
+
+mark_unimplemented(_MessageBase, ["SLOT_TYPES"], owner="rosidl generated message")
 
 
 def _make_property(field: _Field) -> property:
@@ -330,6 +381,7 @@ def _build_class(type_name: str, consts: list, fields: list[_Field]) -> type:
         "__module__": f"{pkg}.{sub}",
         "__qualname__": name,
         "_fields": tuple(fields),
+        "_field_names": frozenset(f.name for f in fields),
         "_fields_and_field_types": {f.name: f.idl_type() for f in fields},
         "_type_name": type_name,
     }
@@ -372,6 +424,16 @@ class _Registry:
             self._classes[type_name] = cls
         return cls
 
+    def _srv_field(self, name: str, spec: str) -> _Field:
+        """A field from .srv syntax: ``T``, ``T[]`` or ``T[N]`` with T a primitive or a msg."""
+        base, bracket, rest = spec.partition("[")
+        is_msg = "/" in base
+        if not bracket:
+            return _Field(name, "msg" if is_msg else "base", base, 0, self.get)
+        size = rest.rstrip("]")
+        kind = "array" if size else "sequence"
+        return _Field(name, kind, base, int(size) if size else 0, self.get)
+
     def get_service(self, type_name: str) -> type:
         cls = self._classes.get(type_name)
         if cls is None:
@@ -380,8 +442,9 @@ class _Registry:
             parts = {}
             for suffix, defs in (("Request", request_defs), ("Response", response_defs)):
                 part_name = f"{type_name}_{suffix}"
-                fields = [_Field(n, "base", t, 0, self.get) for n, t in defs]
-                parts[suffix] = _build_class(part_name, [], fields)
+                fields = [self._srv_field(n, t) for n, t in defs]
+                consts = _SERVICE_CONSTANTS.get(part_name, [])
+                parts[suffix] = _build_class(part_name, consts, fields)
                 self._classes[part_name] = parts[suffix]
             cls = type(
                 name,
@@ -417,14 +480,14 @@ class _Registry:
         names = self._interface_names(pkg, sub)
         getter = self.get if sub == "msg" else self.get_service
 
-        def __getattr__(attr: str, _pkg=pkg, _sub=sub, _names=names, _getter=getter):
+        def module_getattr(attr: str, _pkg=pkg, _sub=sub, _names=names, _getter=getter):
             if attr in _names:
                 value = _getter(f"{_pkg}/{_sub}/{attr}")
                 setattr(mod, attr, value)
                 return value
             raise AttributeError(f"module '{_pkg}.{_sub}' has no attribute '{attr}'")
 
-        mod.__getattr__ = __getattr__  # type: ignore[method-assign]
+        mod.__getattr__ = module_getattr  # type: ignore[method-assign]
         mod.__all__ = sorted(names)
         self._modules[name] = mod
         return mod
@@ -476,4 +539,3 @@ def message_type_name(cls: type) -> str:
         return name
     module = cls.__module__.split(".")
     return f"{module[0]}/{module[1]}/{cls.__name__}"
-

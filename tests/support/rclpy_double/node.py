@@ -116,9 +116,7 @@ class Node:
         validate_node_name(node_name)
         node_name = ros_args.node_name.get(node_name, ros_args.node_name.get(None, node_name))
         validate_node_name(node_name)
-        namespace = ros_args.namespace.get(
-            node_name, ros_args.namespace.get(None, namespace or "")
-        )
+        namespace = ros_args.namespace.get(node_name, ros_args.namespace.get(None, namespace or ""))
         self._name = node_name
         self._namespace = normalize_namespace(namespace)
         self._remaps = [
@@ -151,6 +149,24 @@ class Node:
 
         self._time_source = TimeSource(node=self)
         self._time_source.attach_clock(self._clock)
+
+        if start_parameter_services:
+            from .parameter_service import ParameterService
+
+            self._parameter_service = ParameterService(self)
+
+        # rclpy's TypeDescriptionService declares this parameter on every node; the double
+        # declares it the same way but never starts ~/get_type_description.
+        if not self.has_parameter("start_type_description_service"):
+            self.declare_parameter(
+                "start_type_description_service",
+                True,
+                _ParameterDescriptor(
+                    type=_ParameterType.PARAMETER_BOOL,
+                    description="If enabled, start the ~/get_type_description service.",
+                    read_only=True,
+                ),
+            )
 
     def _logger_name(self) -> str:
         parts = [p for p in self._namespace.split("/") if p] + [self._name]
@@ -269,9 +285,7 @@ class Node:
                 name = f"{namespace}.{name}"
             _validate_parameter_name(name)
             second_arg = parameter_tuple[1] if len(parameter_tuple) > 1 else None
-            descriptor = (
-                parameter_tuple[2] if len(parameter_tuple) > 2 else _ParameterDescriptor()
-            )
+            descriptor = parameter_tuple[2] if len(parameter_tuple) > 2 else _ParameterDescriptor()
             if not isinstance(descriptor, _ParameterDescriptor):
                 raise TypeError(
                     f"Third element {descriptor} at index {index} in parameters list "
@@ -368,10 +382,7 @@ class Node:
     def get_parameter(self, name: str) -> Parameter:
         if self.has_parameter(name):
             parameter = self._parameters[name]
-            if (
-                parameter.type_ != Parameter.Type.NOT_SET
-                or self._descriptors[name].dynamic_typing
-            ):
+            if parameter.type_ != Parameter.Type.NOT_SET or self._descriptors[name].dynamic_typing:
                 return parameter
             raise ParameterUninitializedException(name)
         if self._allow_undeclared_parameters:
@@ -433,7 +444,7 @@ class Node:
         event = _ParameterEvent()
         event.node = self.get_fully_qualified_name()
         for param in parameter_list:
-            if not allow_not_set_type and Parameter.Type.NOT_SET == param.type_:
+            if not allow_not_set_type and param.type_ == Parameter.Type.NOT_SET:
                 event.deleted_parameters.append(param.to_parameter_msg())
                 self._parameters.pop(param.name, None)
                 self._descriptors.pop(param.name, None)
@@ -444,7 +455,7 @@ class Node:
                     descriptor = _ParameterDescriptor()
                     descriptor.dynamic_typing = True
                     self._descriptors[param.name] = descriptor
-                if Parameter.Type.NOT_SET == self.get_parameter_or(param.name).type_:
+                if self.get_parameter_or(param.name).type_ == Parameter.Type.NOT_SET:
                     event.new_parameters.append(param.to_parameter_msg())
                 else:
                     event.changed_parameters.append(param.to_parameter_msg())
@@ -516,10 +527,7 @@ class Node:
             return _SetParametersResult(
                 successful=False, reason="Static parameter cannot be undeclared"
             )
-        elif (
-            parameter.type_ != Parameter.Type.NOT_SET
-            and parameter.type_.value != descriptor.type
-        ):
+        elif parameter.type_ != Parameter.Type.NOT_SET and parameter.type_.value != descriptor.type:
             return _SetParametersResult(
                 successful=False,
                 reason=(
@@ -579,6 +587,41 @@ class Node:
                     f"step: {step}",
                 )
         return _SetParametersResult(successful=True)
+
+    def list_parameters(self, prefixes: list[str], depth: int):
+        if not isinstance(prefixes, list):
+            raise TypeError("The prefixes argument must be a list")
+        if not all(isinstance(prefix, str) for prefix in prefixes):
+            raise TypeError("All prefixes must be instances of type str")
+        if not isinstance(depth, int):
+            raise TypeError("The depth must be instance of type int")
+        if depth < 0:
+            raise ValueError("The depth must be greater than or equal to zero")
+        result = msg("rcl_interfaces/msg/ListParametersResult")()
+        sep = PARAMETER_SEPARATOR_STRING
+        recursive_depth = 0  # ListParameters.Request.DEPTH_RECURSIVE
+
+        def shallow(name: str) -> bool:
+            return name.count(sep) < depth
+
+        recursive = not prefixes and depth == recursive_depth
+        for name in self._parameters:
+            if not recursive:
+                get_all = not prefixes and shallow(name)
+                if not get_all and not any(
+                    name == prefix
+                    or (
+                        name.startswith(prefix + sep)
+                        and (depth == recursive_depth or shallow(name[len(prefix) + 1 :]))
+                    )
+                    for prefix in prefixes
+                ):
+                    continue
+            result.names.append(name)
+            last = name.rfind(sep)
+            if last != -1 and name[:last] not in result.prefixes:
+                result.prefixes.append(name[:last])
+        return result
 
     def describe_parameter(self, name: str):
         try:
@@ -813,7 +856,6 @@ mark_unimplemented(
         "create_rate",
         "destroy_rate",
         "set_descriptor",
-        "list_parameters",
         "get_service_names_and_types",
         "get_publisher_names_and_types_by_node",
         "get_subscriber_names_and_types_by_node",

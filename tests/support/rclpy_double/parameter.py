@@ -62,7 +62,7 @@ class Parameter:
                 return Parameter.Type.DOUBLE
             if isinstance(parameter_value, str):
                 return Parameter.Type.STRING
-            if isinstance(parameter_value, (list, tuple, array.array)):
+            if isinstance(parameter_value, list | tuple | array.array):
                 if all(isinstance(v, bytes) for v in parameter_value):
                     return Parameter.Type.BYTE_ARRAY
                 if all(isinstance(v, bool) for v in parameter_value):

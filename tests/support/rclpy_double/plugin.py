@@ -24,7 +24,9 @@ The fixtures below work the same with real rclpy (ROS 2 Jazzy image) and with th
     Publishes ``/clock`` (rosgraph_msgs/Clock) from a helper node: ``sim_clock.set(seconds)``
     and ``sim_clock.advance(seconds)`` publish, then spin until every node of the executor that
     has ``use_sim_time`` reads that time. Nodes need ``Parameter('use_sim_time', value=True)``
-    among their ``parameter_overrides``; their timers then fire as ``/clock`` advances.
+    among their ``parameter_overrides``; their timers then fire as ``/clock`` advances. As in
+    rcl, a jump of exactly N >= 2 whole periods fires a timer twice (once for the missed
+    periods, once at the target): advance in steps no longer than the period for one tick each.
 
 Log lines go to stderr (both here and in rclpy): read them with ``capfd``.
 """
@@ -178,9 +180,9 @@ class SimClock:
     def _all_at_now(self) -> bool:
         for node in self._executor.get_nodes():
             clock = node.get_clock()
-            if getattr(clock, "ros_time_is_active", False):
-                if clock.now().nanoseconds != self.now_ns:
-                    return False
+            active = getattr(clock, "ros_time_is_active", False)
+            if active and clock.now().nanoseconds != self.now_ns:
+                return False
         return True
 
 

@@ -31,14 +31,13 @@ class Publisher:
     def publish(self, msg) -> None:
         if self._destroyed:
             raise RuntimeError(f"publisher on '{self._topic_name}' has been destroyed")
-        if isinstance(msg, (bytes, bytearray)):
+        if isinstance(msg, bytes | bytearray):
             from .serialization import deserialize_message
 
             msg = deserialize_message(bytes(msg), self.msg_type)
         if not isinstance(msg, self.msg_type):
             raise TypeError(
-                f"Expected {self.msg_type.__module__}.{self.msg_type.__name__}, "
-                f"got {type(msg)}"
+                f"Expected {self.msg_type.__module__}.{self.msg_type.__name__}, " f"got {type(msg)}"
             )
         if not self._node.context.ok():
             raise RuntimeError("publish() after the context was shut down")

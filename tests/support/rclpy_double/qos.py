@@ -7,12 +7,14 @@ TRANSIENT_LOCAL publisher on joining). SYSTEM_DEFAULT behaves as KEEP_LAST (dept
 RELIABLE and VOLATILE, as the DDS defaults do. Deadline, lifespan and liveliness are stored only.
 """
 
+# ruff: noqa: N818  (rclpy's own exception names)
+
 from __future__ import annotations
 
 from enum import Enum, IntEnum
 
 from .duration import Duration
-from .unimplemented import module_getattr
+from .unimplemented import mark_unimplemented, module_getattr
 
 __all__ = [
     "DurabilityPolicy",
@@ -86,6 +88,12 @@ class LivelinessPolicy(QoSPolicyEnum):
     BEST_AVAILABLE = 5
 
 
+# Aliases with the old names, kept by rclpy for retrocompatibility.
+QoSHistoryPolicy = HistoryPolicy
+QoSReliabilityPolicy = ReliabilityPolicy
+QoSDurabilityPolicy = DurabilityPolicy
+QoSLivelinessPolicy = LivelinessPolicy
+
 _DEFAULTS = {
     "history": HistoryPolicy.KEEP_LAST,
     "depth": 10,
@@ -138,12 +146,8 @@ class QoSProfile:
     reliability = property(
         lambda s: s._get("reliability"), lambda s, v: s._set_enum("reliability", v)
     )
-    durability = property(
-        lambda s: s._get("durability"), lambda s, v: s._set_enum("durability", v)
-    )
-    liveliness = property(
-        lambda s: s._get("liveliness"), lambda s, v: s._set_enum("liveliness", v)
-    )
+    durability = property(lambda s: s._get("durability"), lambda s, v: s._set_enum("durability", v))
+    liveliness = property(lambda s: s._get("liveliness"), lambda s, v: s._set_enum("liveliness", v))
     lifespan = property(lambda s: s._get("lifespan"), lambda s, v: s._set_duration("lifespan", v))
     deadline = property(lambda s: s._get("deadline"), lambda s, v: s._set_duration("deadline", v))
     liveliness_lease_duration = property(
@@ -180,9 +184,6 @@ class QoSProfile:
         fields = ", ".join(f"{k}={getattr(self, k)!r}" for k in _DEFAULTS)
         return f"QoSProfile({fields})"
 
-    def get_c_qos_profile(self):
-        raise NotImplementedError("QoSProfile.get_c_qos_profile needs the C library")
-
     # -- what the double's transport uses ---------------------------------------------------
     def _effective_depth(self) -> int | None:
         """Queue length for delivery: None means unbounded (KEEP_ALL)."""
@@ -201,10 +202,10 @@ def _compatible(publisher: QoSProfile, subscription: QoSProfile) -> bool:
     """DDS request/offered matching for reliability and durability."""
     if publisher._is_best_effort() and subscription.reliability is ReliabilityPolicy.RELIABLE:
         return False
-    return not (
-        subscription._is_transient_local() and not publisher._is_transient_local()
-    )
+    return not (subscription._is_transient_local() and not publisher._is_transient_local())
 
+
+mark_unimplemented(QoSProfile, ["get_c_qos_profile"], owner="rclpy.qos.QoSProfile")
 
 qos_profile_default = QoSProfile(depth=10)
 qos_profile_system_default = QoSProfile(

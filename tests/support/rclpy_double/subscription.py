@@ -14,10 +14,6 @@ class Subscription:
     def __init__(
         self, node, msg_type, topic: str, callback, callback_group, qos_profile, raw: bool
     ) -> None:
-        if raw:
-            raise NotImplementedError(
-                "create_subscription(raw=True) is not implemented by the rclpy double"
-            )
         self._node = node
         self.msg_type = msg_type
         self.topic = topic
@@ -45,7 +41,12 @@ class Subscription:
 
     def _take(self):
         with self._lock:
-            return self._queue.popleft() if self._queue else None
+            message = self._queue.popleft() if self._queue else None
+        if message is not None and self.raw:
+            from .serialization import serialize_message
+
+            return serialize_message(message)
+        return message
 
     def destroy(self) -> None:
         if not self._destroyed:

@@ -51,12 +51,12 @@ def module_getattr(module_name: str, names: Iterable[str]):
     """A module-level ``__getattr__`` raising for the listed rclpy names of ``module_name``."""
     missing = frozenset(names)
 
-    def __getattr__(attr: str) -> Any:
+    def getattr_(attr: str) -> Any:
         if attr in missing:
             raise DoubleNotImplementedError(f"{module_name}.{attr}")
         raise AttributeError(f"module '{module_name}' has no attribute '{attr}'")
 
-    return __getattr__
+    return getattr_
 
 
 def stub_module(name: str) -> types.ModuleType:
@@ -64,10 +64,10 @@ def stub_module(name: str) -> types.ModuleType:
     mod = types.ModuleType(name, f"Not implemented by the rclpy double: {name}.")
     mod.__path__ = []
 
-    def __getattr__(attr: str) -> Any:
+    def getattr_(attr: str) -> Any:
         if attr.startswith("__"):
             raise AttributeError(attr)
         raise DoubleNotImplementedError(f"{name}.{attr}")
 
-    mod.__getattr__ = __getattr__  # type: ignore[method-assign]
+    mod.__getattr__ = getattr_  # type: ignore[method-assign]
     return mod

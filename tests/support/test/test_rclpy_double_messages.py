@@ -1,6 +1,7 @@
 """Message classes: ROS defaults, rclpy's field checks, equality, constants, serialization."""
 
 import array
+import math
 
 import numpy as np
 import pytest
@@ -36,8 +37,9 @@ def test_float64_field_rejects_non_float(bad):
         Float64(data=bad)
 
 
-def test_float64_field_accepts_inf_and_numpy_float():
+def test_float64_field_accepts_inf_nan_and_numpy_float():
     assert Float64(data=float("inf")).data == float("inf")
+    assert math.isnan(Float64(data=float("nan")).data)
     assert Float64(data=np.float64(0.5)).data == 0.5
 
 

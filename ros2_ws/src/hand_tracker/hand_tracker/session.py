@@ -144,7 +144,7 @@ class HandTrackerSession:
         try:
             frame = image_to_bgr(image)
         except HandTrackerError as err:
-            return self._refuse(stamp_ns, frame_id, f"image refused: {err}")
+            return self.zero_output(stamp_ns, frame_id, f"image refused: {err}")
         return self.on_frame(frame, stamp_ns, frame_id)
 
     def on_frame(self, frame_bgr: Any, stamp_ns: int, frame_id: str = "") -> FrameOutput:
@@ -152,7 +152,7 @@ class HandTrackerSession:
         try:
             obs = self.tracker.process(frame_bgr, int(stamp_ns) * 1e-9, self._depth_for(stamp_ns))
         except (HandTrackerError, TypeError) as err:
-            return self._refuse(stamp_ns, frame_id, f"frame refused: {err}")
+            return self.zero_output(stamp_ns, frame_id, f"frame refused: {err}")
         annotated = None
         if self.config.publish_image:
             annotated = bgr_to_image(annotate(frame_bgr, obs))
@@ -177,7 +177,12 @@ class HandTrackerSession:
             return None
         return depth
 
-    def _refuse(self, stamp_ns: Any, frame_id: str, reason: str) -> FrameOutput:
+    def zero_output(
+        self, stamp_ns: Any, frame_id: str = "", refusal: str | None = None
+    ) -> FrameOutput:
+        """The safe output (zero twist and gripper velocity, not tracked); releases the clutch.
+
+        Used for refused frames (with the `refusal`) and when the input stops."""
         self.tracker.reset()
         try:
             stamp = int(stamp_ns)
@@ -190,5 +195,5 @@ class HandTrackerSession:
             gripper_velocity=0.0,
             tracked=False,
             pose_frame_id=frame_id or self.config.camera_frame,
-            refusal=reason,
+            refusal=refusal,
         )

@@ -19,6 +19,7 @@ the same way. So the robot never jumps when the hand comes back somewhere else.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,7 +118,7 @@ class HandTracker:
             raise HandTrackerError(f"max_hand_speed must be > 0 m/s, got {max_hand_speed!r}")
         if (
             isinstance(engage_frames, bool)
-            or int(engage_frames) != engage_frames
+            or not isinstance(engage_frames, numbers.Integral)
             or engage_frames < 1
         ):
             raise HandTrackerError(f"engage_frames must be an int >= 1, got {engage_frames!r}")

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from hand_tracker.detector import HandLandmarks
+from scipy.spatial.transform import Rotation
 
 IMAGE_SIZE = (640, 480)
 
@@ -22,13 +21,17 @@ _THUMB_BASE = np.array([0.3, 0.5, 0.0])
 def hand_points(openness: float) -> np.ndarray:
     """21 landmarks (hand frame) of a hand from 0 (fist) to 1 (open)."""
     pts = [np.zeros(3)]
-    thumb_tip = _THUMB_BASE + openness * np.array([0.6, 0.6, 0.0]) + (1 - openness) * np.array(
-        [0.5, -0.2, 0.1]
+    thumb_tip = (
+        _THUMB_BASE
+        + openness * np.array([0.6, 0.6, 0.0])
+        + (1 - openness) * np.array([0.5, -0.2, 0.1])
     )
     pts += [_THUMB_BASE + (thumb_tip - _THUMB_BASE) * f for f in (0.0, 0.4, 0.7, 1.0)]
     for mcp in _MCP:
-        tip = mcp + openness * np.array([1.1, 0.0, 0.0]) + (1 - openness) * np.array(
-            [-0.35, 0.0, -0.3]
+        tip = (
+            mcp
+            + openness * np.array([1.1, 0.0, 0.0])
+            + (1 - openness) * np.array([-0.35, 0.0, -0.3])
         )
         pts += [mcp + (tip - mcp) * f for f in (0.0, 0.4, 0.7, 1.0)]
     return np.array(pts)

@@ -3,7 +3,6 @@
 import cv2
 import numpy as np
 import pytest
-
 from hand_tracker.detector import HandLandmarks, MediaPipeHandDetector
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.palm import PalmModel

@@ -4,11 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.one_euro import OneEuroFilter, smoothing_factor
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 finite = st.floats(-100.0, 100.0, allow_nan=False)
 params = st.tuples(st.floats(0.01, 20.0), st.floats(0.0, 10.0), st.floats(0.01, 20.0))

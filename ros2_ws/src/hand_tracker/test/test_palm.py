@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.palm import PalmModel, focal_length_px
+from scipy.spatial.transform import Rotation
 
 IMAGE_SIZE = (640, 480)  # the size the make_landmarks fixture draws for
 

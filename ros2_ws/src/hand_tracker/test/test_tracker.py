@@ -4,11 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.mapping import TwistMapping
 from hand_tracker.tracker import HandTracker
+from scipy.spatial.transform import Rotation
 
 DT = 1 / 30
 SIZE = (640, 480)
@@ -52,7 +51,7 @@ def test_clutch_engages_after_the_warm_up_frames(tracker, make_landmarks):
     ],
 )
 def test_linear_motion_follows_the_axis_map(tracker, make_landmarks, motion, axis, sign):
-    (key, f), = motion.items()
+    ((key, f),) = motion.items()
     obs = run(tracker, [make_landmarks(**{key: f(k)}) for k in range(20)])
     twist = np.array([o.twist for o in obs[8:]])
     assert np.all(sign * twist[:, axis] > 0.0)
@@ -63,7 +62,9 @@ def test_linear_motion_follows_the_axis_map(tracker, make_landmarks, motion, axi
 def test_rotation_about_the_camera_axis_gives_robot_roll(tracker, make_landmarks):
     # +z in the optical frame (clockwise on screen) maps to -x in panda_link0 with "-z,x,-y"
     rate = math.radians(30)  # rad/s
-    hands = [make_landmarks(rotation=Rotation.from_rotvec([0, 0, rate * k * DT])) for k in range(30)]
+    hands = [
+        make_landmarks(rotation=Rotation.from_rotvec([0, 0, rate * k * DT])) for k in range(30)
+    ]
     twist = np.array([o.twist for o in run(tracker, hands)[15:]])
     assert np.all(twist[:, 3] < 0.0)
     assert twist[-1, 3] == pytest.approx(-rate, rel=0.15)
@@ -81,7 +82,8 @@ def test_lost_hand_gives_zero_twist_at_once(tracker, make_landmarks):
     obs = run(tracker, [*moving, None, None])
     assert np.any(obs[9].twist != 0.0)
     for o in obs[10:]:
-        assert not o.detected and not o.engaged
+        assert not o.detected
+        assert not o.engaged
         np.testing.assert_array_equal(o.twist, 0.0)
         assert o.gripper_velocity == 0.0
         assert np.all(np.isnan(o.position))

@@ -5,7 +5,6 @@ through the default axis map ("-z,x,-y"), and a still sequence must stay within 
 import cv2
 import numpy as np
 import pytest
-
 from hand_tracker.detector import MediaPipeHandDetector
 from hand_tracker.palm import focal_length_px
 from hand_tracker.tracker import HandTracker

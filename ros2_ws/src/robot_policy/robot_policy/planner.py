@@ -49,12 +49,14 @@ _ORDER = tuple(Phase)
 @dataclass(frozen=True)
 class PlannerOutput:
     """One planner step: ``action`` (7,) = [vx, vy, vz, wx, wy, wz, g], the phase it was computed
-    in, and that phase's goal pose (position (3,) m, quaternion (4,) x, y, z, w)."""
+    in, and that phase's goal: pose (position (3,) m, quaternion (4,) x, y, z, w) and finger
+    opening (m)."""
 
     action: FloatArray
     phase: Phase
     goal_position: FloatArray
     goal_orientation: FloatArray
+    goal_opening: float
 
     @property
     def done(self) -> bool:
@@ -145,14 +147,9 @@ class Planner:
             twist = proportional_twist(
                 p, q, goal_p, goal_q, c.k_position, c.k_orientation, max_linear, c.max_angular_speed
             )
-        g = float(
-            np.clip(
-                c.k_gripper * (self._gripper_goal(self._phase) - w),
-                -c.max_gripper_speed,
-                c.max_gripper_speed,
-            )
-        )
-        return PlannerOutput(np.append(twist, g), self._phase, goal_p, goal_q)
+        goal_w = self._gripper_goal(self._phase)
+        g = float(np.clip(c.k_gripper * (goal_w - w), -c.max_gripper_speed, c.max_gripper_speed))
+        return PlannerOutput(np.append(twist, g), self._phase, goal_p, goal_q, goal_w)
 
     def _enter(self, phase: Phase, t: float, w: float) -> None:
         self._phase = phase

@@ -23,7 +23,10 @@ FloatArray = npt.NDArray[np.float64]
 
 def as_unit_quaternion(name: str, quaternion: npt.ArrayLike) -> FloatArray:
     """``quaternion`` (x, y, z, w) normalised, or ``PolicyError`` naming ``name``."""
-    q = np.asarray(quaternion, dtype=float)
+    try:
+        q = np.asarray(quaternion, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise PolicyError(f"{name} must be a quaternion (x, y, z, w), got {quaternion!r}") from err
     if q.shape != (4,) or not np.all(np.isfinite(q)):
         raise PolicyError(f"{name} must be a finite quaternion (x, y, z, w), got {quaternion!r}")
     norm = float(np.linalg.norm(q))

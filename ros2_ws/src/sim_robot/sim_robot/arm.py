@@ -62,6 +62,12 @@ class PandaArm:
         states = p.getJointStates(self._robot, _ALL_JOINTS, physicsClientId=self._client)
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
+    def gripper_opening(self, positions: FloatArray | None = None) -> float:
+        """Distance (m) between the fingers, in [0, MAX_OPENING]."""
+        if positions is None:
+            positions, _ = self.joint_states()
+        return float(min(MAX_OPENING, max(0.0, positions[7] + positions[8])))
+
     def ee_state(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Tool centre point position (3,) m, quaternion (4,) x, y, z, w, twist (6,) m/s, rad/s."""
         link = p.getLinkState(

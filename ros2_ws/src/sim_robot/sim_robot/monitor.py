@@ -3,7 +3,8 @@
 Plain data in (the object's pose and contacts at a simulated time), a frozen ``TaskStatus`` out;
 no simulator here. Definitions, all in the base frame:
 
-- grasped: both fingers touch the object. A grasp lost for less than ``grasp_hold_time`` still
+- grasped: both fingers touch the object with the gripper open by at least half the object's
+  thinner side (closed fingers pushing it are not a grasp). A grasp lost for less than ``grasp_hold_time`` still
   counts, so contact flicker is not mistaken for a release.
 - lifted (latched): grasped with the object's bottom above the holder's rim.
 - in the bin: the object's centre inside the bin's footprint, below its rim plus half the
@@ -48,7 +49,8 @@ def _z_axis(orientation_xyzw: npt.NDArray[np.float64]) -> npt.NDArray[np.float64
 
 @dataclass(frozen=True)
 class ObjectState:
-    """The object at one instant: pose (m, unit quaternion x, y, z, w), speed (m/s), contacts."""
+    """The object at one instant: pose (m, unit quaternion x, y, z, w), speed (m/s), contacts
+    with each finger and with any part of the robot, and the gripper opening (m)."""
 
     position: npt.NDArray[np.float64]
     orientation: npt.NDArray[np.float64]
@@ -56,6 +58,7 @@ class ObjectState:
     left_finger_contact: bool
     right_finger_contact: bool
     robot_contact: bool
+    gripper_opening: float
 
 
 @dataclass(frozen=True)
@@ -117,6 +120,7 @@ class TaskMonitor:
         self._grasp_hold_time = float(grasp_hold_time)
         self._rest_speed = float(rest_speed)
         self._settle_time = float(settle_time)
+        self._min_grasp_opening = 0.5 * min(layout.object_size[:2])
         self.reset()
 
     def reset(self) -> None:
@@ -146,7 +150,11 @@ class TaskMonitor:
         tilt = tilt_of(orientation)
         bottom = position - half_length * _z_axis(orientation)
 
-        grasped = state.left_finger_contact and state.right_finger_contact
+        grasped = (
+            state.left_finger_contact
+            and state.right_finger_contact
+            and state.gripper_opening >= self._min_grasp_opening
+        )
         if grasped:
             self._last_grasp_time = t
         held = t - self._last_grasp_time <= self._grasp_hold_time

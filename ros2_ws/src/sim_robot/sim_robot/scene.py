@@ -25,6 +25,7 @@ __all__ = [
     "JOINT_NAMES",
     "SceneHandles",
     "build_scene",
+    "randomise",
 ]
 
 ARM_JOINTS = (0, 1, 2, 3, 4, 5, 6)
@@ -104,22 +105,15 @@ def _holder(client: int, config: SimConfig) -> int:
     return p.createMultiBody(0.0, collision, visual, (x, y, 0.0), physicsClientId=client)
 
 
-def _utensil(client: int, config: SimConfig, rng: np.random.Generator) -> int:
+def _utensil(client: int, config: SimConfig) -> int:
     layout = config.layout
     half = tuple(s / 2.0 for s in layout.object_size)
     collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
     visual = p.createVisualShape(
         p.GEOM_BOX, halfExtents=half, rgbaColor=(0.9, 0.75, 0.3, 1.0), physicsClientId=client
     )
-    yaw = float(rng.uniform(-layout.object_yaw_jitter, layout.object_yaw_jitter))
-    x, y = layout.holder_position
     body = p.createMultiBody(
-        layout.object_mass,
-        collision,
-        visual,
-        (x, y, layout.holder_floor + half[2]),
-        p.getQuaternionFromEuler((0.0, 0.0, yaw)),
-        physicsClientId=client,
+        layout.object_mass, collision, visual, _object_home(config), physicsClientId=client
     )
     p.changeDynamics(
         body,
@@ -132,7 +126,13 @@ def _utensil(client: int, config: SimConfig, rng: np.random.Generator) -> int:
     return body
 
 
-def _robot(client: int, config: SimConfig, rng: np.random.Generator) -> int:
+def _object_home(config: SimConfig) -> tuple[float, float, float]:
+    layout = config.layout
+    x, y = layout.holder_position
+    return (x, y, layout.holder_floor + layout.object_size[2] / 2.0)
+
+
+def _robot(client: int) -> int:
     robot = p.loadURDF(
         "franka_panda/panda.urdf",
         (0.0, 0.0, 0.0),
@@ -140,10 +140,7 @@ def _robot(client: int, config: SimConfig, rng: np.random.Generator) -> int:
         flags=p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES,
         physicsClientId=client,
     )
-    jitter = rng.uniform(-config.initial_joint_jitter, config.initial_joint_jitter, len(ARM_JOINTS))
-    for joint, q in zip(ARM_JOINTS, np.add(HOME_CONFIGURATION[:7], jitter), strict=True):
-        p.resetJointState(robot, joint, float(q), physicsClientId=client)
-    for joint, q in zip(FINGER_JOINTS, HOME_CONFIGURATION[7:], strict=True):
+    for joint, q in zip((*ARM_JOINTS, *FINGER_JOINTS), HOME_CONFIGURATION, strict=True):
         p.resetJointState(robot, joint, q, physicsClientId=client)
     for link in FINGER_LINKS:
         p.changeDynamics(
@@ -155,8 +152,8 @@ def _robot(client: int, config: SimConfig, rng: np.random.Generator) -> int:
     return robot
 
 
-def build_scene(client: int, config: SimConfig, rng: np.random.Generator) -> SceneHandles:
-    """Reset client ``client`` and build the scene; ``rng`` draws the utensil's yaw and arm jitter."""
+def build_scene(client: int, config: SimConfig) -> SceneHandles:
+    """Reset client ``client`` and build the scene in its nominal state (see ``randomise``)."""
     p.resetSimulation(physicsClientId=client)
     p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
     p.setGravity(0.0, 0.0, -9.81, physicsClientId=client)
@@ -178,7 +175,26 @@ def build_scene(client: int, config: SimConfig, rng: np.random.Generator) -> Sce
         physicsClientId=client,
     )
     holder = _holder(client, config)
-    utensil = _utensil(client, config, rng)
-    robot = _robot(client, config, rng)
+    utensil = _utensil(client, config)
+    robot = _robot(client)
     return SceneHandles(client, robot, table, holder, utensil, bin_id)
 
+
+def randomise(scene: SceneHandles, config: SimConfig, rng: np.random.Generator) -> None:
+    """Put the episode's initial state in place: the utensil upright in the holder turned by a
+    yaw drawn from ``rng``, the arm at home plus a uniform joint jitter, the fingers open."""
+    client = scene.client
+    layout = config.layout
+    yaw = float(rng.uniform(-layout.object_yaw_jitter, layout.object_yaw_jitter))
+    p.resetBasePositionAndOrientation(
+        scene.object,
+        _object_home(config),
+        p.getQuaternionFromEuler((0.0, 0.0, yaw)),
+        physicsClientId=client,
+    )
+    p.resetBaseVelocity(scene.object, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=client)
+    jitter = rng.uniform(-config.initial_joint_jitter, config.initial_joint_jitter, len(ARM_JOINTS))
+    for joint, q in zip(ARM_JOINTS, np.add(HOME_CONFIGURATION[:7], jitter), strict=True):
+        p.resetJointState(scene.robot, joint, float(q), 0.0, physicsClientId=client)
+    for joint, q in zip(FINGER_JOINTS, HOME_CONFIGURATION[7:], strict=True):
+        p.resetJointState(scene.robot, joint, q, 0.0, physicsClientId=client)

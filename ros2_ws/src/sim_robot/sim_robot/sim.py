@@ -21,14 +21,14 @@ import numpy as np
 import numpy.typing as npt
 import pybullet as p
 
-from sim_robot.arm import MAX_OPENING, PandaArm
+from sim_robot.arm import PandaArm
 from sim_robot.camera import render_rgb
 from sim_robot.config import SimConfig
 from sim_robot.differential_ik import clamp_norm
 from sim_robot.errors import SimRobotError
 from sim_robot.monitor import ObjectState, TaskMonitor, TaskStatus
 from sim_robot.observation import Observation
-from sim_robot.scene import FINGER_LINKS, JOINT_NAMES, SceneHandles, build_scene
+from sim_robot.scene import FINGER_LINKS, JOINT_NAMES, SceneHandles, build_scene, randomise
 
 __all__ = ["AppliedCommand", "PandaSim"]
 
@@ -60,6 +60,8 @@ class PandaSim:
         self._ticks = 0
         self._last_command_tick = 0
         self._has_command = False
+        self._scene = build_scene(self._client, self._config)
+        self._nominal_state = p.saveState(physicsClientId=self._client)
         self.reset(self._config.seed)
 
     # -- lifecycle -------------------------------------------------------------------------------
@@ -80,14 +82,17 @@ class PandaSim:
         return self._scene
 
     def reset(self, seed: int | None = None) -> Observation:
-        """Rebuild the scene for a new episode (``seed`` defaults to the configured one)."""
+        """Start a new episode (``seed`` defaults to the configured one): the saved nominal scene
+        restored, then the seed's object yaw and arm jitter applied; a few ticks let it settle."""
         self._require_open()
         seed = self._config.seed if seed is None else seed
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise SimRobotError(f"seed must be a non-negative int, got {seed!r}")
-        rng = np.random.default_rng(int(seed))
         self._seed = int(seed)
-        self._scene = build_scene(self._client, self._config, rng)
+        # Every episode starts from the same saved nominal state, so an episode's trajectory
+        # depends on its seed and commands only, not on the episodes run before it.
+        p.restoreState(self._nominal_state, physicsClientId=self._client)
+        randomise(self._scene, self._config, np.random.default_rng(self._seed))
         self._arm = PandaArm(self._client, self._scene.robot, self._config)
         self._monitor.reset()
         self._ticks = 0
@@ -207,7 +212,7 @@ class PandaSim:
             ee_position=ee_position,
             ee_orientation=ee_orientation,
             ee_twist=ee_twist,
-            gripper_opening=float(min(MAX_OPENING, max(0.0, positions[7] + positions[8]))),
+            gripper_opening=self._arm.gripper_opening(positions),
             joint_names=JOINT_NAMES,
             joint_positions=positions,
             joint_velocities=velocities,
@@ -240,5 +245,6 @@ class PandaSim:
             left_finger_contact=FINGER_LINKS[0] in links,
             right_finger_contact=FINGER_LINKS[1] in links,
             robot_contact=bool(links),
+            gripper_opening=self._arm.gripper_opening(),
         )
         return self._monitor.update(self.sim_time, state)

@@ -76,11 +76,13 @@ def test_twist_within_the_limits_is_held_unchanged(sim):
 
 
 def test_measured_tool_speed_stays_within_the_linear_limit(sim):
+    """A step from rest to ten times the limit: at most a 10 % overshoot in the first tick."""
     sim.reset(0)
     observations = _hold(sim, [0.0, 0.0, -5.0, 0.0, 0.0, 0.0], 0.4)
     speeds = [np.linalg.norm(o.ee_twist[:3]) for o in observations]
-    assert max(speeds) <= sim.config.max_linear_speed * 1.05
-    assert max(speeds) > sim.config.max_linear_speed * 0.8
+    assert max(speeds) <= sim.config.max_linear_speed * 1.10
+    assert max(speeds[3:]) <= sim.config.max_linear_speed * 1.02
+    assert min(speeds[3:]) > sim.config.max_linear_speed * 0.9
 
 
 def test_joint_speeds_and_positions_stay_within_the_urdf_limits(sim):
@@ -143,17 +145,19 @@ def test_misshapen_twist_is_refused(sim, twist):
         sim.command(twist, 0.0)
 
 
+def _drive_pattern(instance: PandaSim) -> np.ndarray:
+    rows = []
+    for k in range(90):
+        phase = k / 30.0
+        instance.command([0.1 * np.cos(phase), 0.1 * np.sin(phase), -0.05, 0.0, 0.0, 0.3], -0.05)
+        obs = instance.step()
+        rows.append(np.concatenate([obs.joint_positions, obs.object_position]))
+    return np.array(rows)
+
+
 def _trajectory(seed: int) -> np.ndarray:
     with PandaSim(SimConfig(seed=seed)) as instance:
-        rows = []
-        for k in range(90):
-            phase = k / 30.0
-            instance.command(
-                [0.1 * np.cos(phase), 0.1 * np.sin(phase), -0.05, 0.0, 0.0, 0.3], -0.05
-            )
-            obs = instance.step()
-            rows.append(np.concatenate([obs.joint_positions, obs.object_position]))
-        return np.array(rows)
+        return _drive_pattern(instance)
 
 
 def test_same_seed_and_commands_give_the_same_trajectory():
@@ -218,3 +222,14 @@ def test_closed_simulator_refuses_to_step():
 def test_reset_refuses_a_bad_seed(sim, seed):
     with pytest.raises(SimRobotError, match="seed"):
         sim.reset(seed)
+
+
+def test_episode_after_other_episodes_repeats_the_fresh_trajectory():
+    fresh = _trajectory(5)
+    with PandaSim(SimConfig(seed=2)) as instance:
+        for _ in range(40):
+            instance.command([0.2, 0.0, -0.2, 0.0, 0.0, 0.5], -0.1)
+            instance.step()
+        instance.reset(5)
+        again = _drive_pattern(instance)
+    np.testing.assert_array_equal(again, fresh)

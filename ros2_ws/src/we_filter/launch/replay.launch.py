@@ -20,6 +20,7 @@ from launch.actions import (
     RegisterEventHandler,
     TimerAction,
 )
+from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
@@ -56,6 +57,12 @@ def generate_launch_description() -> LaunchDescription:
             default_value="2.0",
             description="Seconds before playback starts, so that the node and the recorder "
             "have discovered each other",
+        ),
+        DeclareLaunchArgument(
+            "stop_when_played",
+            default_value="true",
+            choices=["true", "false"],
+            description="End the launch (and close the recorded bag) once the bag has played",
         ),
     ]
 
@@ -101,6 +108,7 @@ def generate_launch_description() -> LaunchDescription:
                     period=1.0, actions=[EmitEvent(event=Shutdown(reason="the bag has played"))]
                 )
             ],
-        )
+        ),
+        condition=IfCondition(LaunchConfiguration("stop_when_played")),
     )
     return LaunchDescription([*arguments, node, record, play, stop_after_play])

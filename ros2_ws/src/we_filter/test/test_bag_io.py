@@ -155,9 +155,14 @@ def test_read_bag_refuses_a_directory_without_metadata(tmp_path):
 
 def test_writer_leaves_nothing_behind_when_the_block_fails(tmp_path):
     target = tmp_path / "out"
-    with pytest.raises(RuntimeError), BagWriter(target, {"/b": FLOAT64}) as bag:
-        bag.write("/b", S, float64_msg(1.0))
-        raise RuntimeError("boom")
+
+    def fail_midway():
+        with BagWriter(target, {"/b": FLOAT64}) as bag:
+            bag.write("/b", S, float64_msg(1.0))
+            raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        fail_midway()
     assert not target.exists()
     assert list(tmp_path.iterdir()) == []
 

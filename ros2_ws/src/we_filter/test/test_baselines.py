@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from we_filter import FilterResult, MIGFilter, OCIPFilter, PassThrough, WEFilter, WEFilterError
 
 DOF = 3
@@ -110,13 +109,19 @@ def test_baseline_diagnostics_are_the_we_quantities_of_the_output():
         h, r = np.array(h), np.array(r)
         res = f.step(h, r)
         c = res.u_con
-        np.testing.assert_allclose(res.e_r, (h - r) / ((r0 - h0) + np.where(r0 - h0 < 0, -0.02, 0.02)))
-        np.testing.assert_allclose(res.e_c, (h - c) / ((c0 - h0) + np.where(c0 - h0 < 0, -0.02, 0.02)))
+        np.testing.assert_allclose(
+            res.e_r, (h - r) / ((r0 - h0) + np.where(r0 - h0 < 0, -0.02, 0.02))
+        )
+        np.testing.assert_allclose(
+            res.e_c, (h - c) / ((c0 - h0) + np.where(c0 - h0 < 0, -0.02, 0.02))
+        )
         np.testing.assert_allclose(res.effort, 0.35 * (c0**2 - c**2) + 0.15 * (h0**2 - h**2))
         h0, r0, c0 = h, r, c
 
 
-@pytest.mark.parametrize("make", [lambda: OCIPFilter(DOF), lambda: MIGFilter(DOF), lambda: PassThrough(DOF)])
+@pytest.mark.parametrize(
+    "make", [lambda: OCIPFilter(DOF), lambda: MIGFilter(DOF), lambda: PassThrough(DOF)]
+)
 def test_every_baseline_returns_a_filter_result_with_bool_accepted(make):
     res = make().step(np.full(DOF, 0.1), np.full(DOF, 0.2))
     assert isinstance(res, FilterResult)
@@ -143,7 +148,11 @@ def test_every_filter_takes_and_ignores_or_uses_a_gradient_keyword(cls):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"post_rejection": "stop"}, "post_rejection"), ({"scope": "row"}, "scope"), ({"m_r": 0.0}, "m_r")],
+    [
+        ({"post_rejection": "stop"}, "post_rejection"),
+        ({"scope": "row"}, "scope"),
+        ({"m_r": 0.0}, "m_r"),
+    ],
 )
 @pytest.mark.parametrize("cls", [OCIPFilter, MIGFilter])
 def test_bad_baseline_options_raise(cls, kwargs, match):

@@ -1,4 +1,4 @@
-"""WEFilter: the closed form of Eq. 6 against a numeric reference, its consequences, batch, errors."""
+"""WEFilter: closed form of Eq. 6 against numeric references, its consequences, batch, errors."""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
-
 from we_filter import DEFAULT_TOLERANCE, FilterResult, WEFilter, WEFilterError
 from we_filter.core import relative_disagreement, work_energy
 
@@ -27,13 +26,20 @@ def reference_command(h, r, h0, r0, c0, tol, e_b, m_r, m_h, lower=-np.inf, upper
         return h, True
     grid = np.concatenate([np.linspace(min(h, r), max(h, r), n), [h, r, 0.0]])
     grid = grid[(grid >= min(h, r)) & (grid <= max(h, r))]
-    e_c = relative_disagreement(np.full_like(grid, h), grid, np.full_like(grid, h0),
-                                np.full_like(grid, c0), np.full_like(grid, tol))
+    e_c = relative_disagreement(
+        np.full_like(grid, h),
+        grid,
+        np.full_like(grid, h0),
+        np.full_like(grid, c0),
+        np.full_like(grid, tol),
+    )
     feasible = (np.abs(e_c) <= e_b * (1 + 1e-9) + 1e-12) & (grid >= lower) & (grid <= upper)
     if not feasible.any():
         return None, False
     cand = grid[feasible]
-    W = work_energy(cand, np.full_like(cand, h), np.full_like(cand, c0), np.full_like(cand, h0), m_r, m_h)
+    W = work_energy(
+        cand, np.full_like(cand, h), np.full_like(cand, c0), np.full_like(cand, h0), m_r, m_h
+    )
     return float(cand[np.argmax(W)]), False
 
 
@@ -49,18 +55,22 @@ def test_closed_form_matches_dense_grid_maximiser(seq, tol, e_b, m_r, m_h):
         prev = f.state or (np.zeros(DOF),) * 3
         res = f.step(h, r)
         for i in range(DOF):
-            c_ref, acc_ref = reference_command(h[i], r[i], prev[0][i], prev[1][i], prev[2][i], tol, e_b, m_r, m_h)
+            c_ref, acc_ref = reference_command(
+                h[i], r[i], prev[0][i], prev[1][i], prev[2][i], tol, e_b, m_r, m_h
+            )
             assert bool(res.accepted[i]) == acc_ref
             spacing = abs(h[i] - r[i]) / 4000
             assert res.u_con[i] == pytest.approx(c_ref, abs=spacing + 1e-12)
             W = work_energy(res.u_con[i], h[i], prev[2][i], prev[0][i], m_r, m_h)
             W_ref = work_energy(c_ref, h[i], prev[2][i], prev[0][i], m_r, m_h)
-            assert W >= W_ref - 1e-12  # closed form at least as good as every feasible grid point
+            assert W_ref - 1e-12 <= W  # closed form at least as good as every feasible grid point
 
 
 @settings(max_examples=60, deadline=None)
 @given(h=unit, r=unit, h0=unit, r0=unit, tol=st.floats(0.001, 0.3), e_b=st.floats(0.1, 2.0))
-def test_closed_form_matches_scipy_bounded_minimiser_of_the_feasible_interval(h, r, h0, r0, tol, e_b):
+def test_closed_form_matches_scipy_bounded_minimiser_of_the_feasible_interval(
+    h, r, h0, r0, tol, e_b
+):
     f = WEFilter(1, e_bound=e_b, tolerance=tol)
     f.step([h0], [r0])
     c0 = f.state[2][0]
@@ -73,8 +83,12 @@ def test_closed_form_matches_scipy_bounded_minimiser_of_the_feasible_interval(h,
     if hi - lo < 1e-9:
         assert res.u_con[0] == pytest.approx(h, abs=1e-9)
         return
-    opt = minimize_scalar(lambda c: -work_energy(c, h, c0, h0, 0.5, 0.5), bounds=(lo, hi),
-                          method="bounded", options={"xatol": 1e-10})
+    opt = minimize_scalar(
+        lambda c: -work_energy(c, h, c0, h0, 0.5, 0.5),
+        bounds=(lo, hi),
+        method="bounded",
+        options={"xatol": 1e-10},
+    )
     assert res.u_con[0] == pytest.approx(opt.x, abs=1e-6)
 
 
@@ -150,8 +164,11 @@ def test_zero_tolerance_keeps_an_accepted_component_on_the_human():
 
 
 @settings(max_examples=80, deadline=None)
-@given(seq=st.lists(st.tuples(action, action), min_size=2, max_size=10), tol=tolerance,
-       e_b=st.floats(0.0, 1.0))
+@given(
+    seq=st.lists(st.tuples(action, action), min_size=2, max_size=10),
+    tol=tolerance,
+    e_b=st.floats(0.0, 1.0),
+)
 def test_drift_from_the_human_grows_at_most_e_b_tol_per_step(seq, tol, e_b):
     f = WEFilter(DOF, e_bound=e_b, tolerance=tol)
     d0 = np.zeros(DOF)
@@ -163,8 +180,7 @@ def test_drift_from_the_human_grows_at_most_e_b_tol_per_step(seq, tol, e_b):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seqs=st.lists(sequence.filter(lambda s: len(s) == 4), min_size=1, max_size=5),
-       tol=tolerance)
+@given(seqs=st.lists(sequence.filter(lambda s: len(s) == 4), min_size=1, max_size=5), tol=tolerance)
 def test_batch_equals_independent_single_sessions(seqs, tol):
     batch = WEFilter(DOF, tolerance=tol)
     singles = [WEFilter(DOF, tolerance=tol) for _ in seqs]
@@ -322,8 +338,13 @@ def test_relative_disagreement_with_zero_denominator():
 
 
 def test_relative_disagreement_adds_tolerance_to_the_magnitude():
-    e = relative_disagreement(np.array([0.5, 0.5]), np.array([0.0, 0.0]), np.array([0.0, 0.3]),
-                              np.array([0.3, 0.0]), np.array([0.2, 0.2]))
+    e = relative_disagreement(
+        np.array([0.5, 0.5]),
+        np.array([0.0, 0.0]),
+        np.array([0.0, 0.3]),
+        np.array([0.3, 0.0]),
+        np.array([0.2, 0.2]),
+    )
     np.testing.assert_allclose(e, [0.5 / 0.5, 0.5 / -0.5])
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from we_filter import MIGFilter, OCIPFilter, PassThrough, WEFilter, WEFilterError
 from we_filter.factory import MODES, make_filter, mode_parameters
 

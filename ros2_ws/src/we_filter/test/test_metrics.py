@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
-
 from we_filter import WEFilterError
 from we_filter.metrics import (
     TrialRecord,
@@ -41,8 +40,10 @@ def test_cosine_distance_zero_vectors():
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.lists(st.floats(-5, 5, allow_subnormal=False), min_size=6, max_size=6),
-       st.lists(st.floats(-5, 5, allow_subnormal=False), min_size=6, max_size=6))
+@given(
+    st.lists(st.floats(-5, 5, allow_subnormal=False), min_size=6, max_size=6),
+    st.lists(st.floats(-5, 5, allow_subnormal=False), min_size=6, max_size=6),
+)
 def test_cosine_distance_matches_scipy_for_nonzero_vectors(a, b):
     if np.linalg.norm(a) < 1e-3 or np.linalg.norm(b) < 1e-3:
         return
@@ -52,7 +53,9 @@ def test_cosine_distance_matches_scipy_for_nonzero_vectors(a, b):
 
 
 def test_mean_cosine_distance_averages_steps():
-    assert mean_cosine_distance([[1.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 1.0]]) == pytest.approx(0.5)
+    assert mean_cosine_distance(
+        [[1.0, 0.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 1.0]]
+    ) == pytest.approx(0.5)
 
 
 def test_cosine_distance_shape_mismatch_raises():
@@ -182,7 +185,9 @@ def test_trial_record_from_logs():
 
 
 def test_summary_uses_successful_trials_for_time():
-    s = summarize_mode("we", [record("we", True, 10.0), record("we", True, 40.0), record("we", False, None)])
+    s = summarize_mode(
+        "we", [record("we", True, 10.0), record("we", True, 40.0), record("we", False, None)]
+    )
     assert s.success.successes == 2
     assert s.time.mean == pytest.approx(20.0)
     assert s.times == (10.0, 40.0)
@@ -197,7 +202,10 @@ def table():
     return comparison_table(
         {
             "we": [record("we", True, t) for t in (10.0, 11.0, 12.0, 9.5)],
-            "mda": [record("mda", s, t, acc=0.2) for s, t in ((True, 20.0), (True, 25.0), (False, 0), (False, 0))],
+            "mda": [
+                record("mda", s, t, acc=0.2)
+                for s, t in ((True, 20.0), (True, 25.0), (False, 0), (False, 0))
+            ],
         }
     )
 
@@ -207,13 +215,18 @@ def test_comparison_table_tests_against_the_reference():
     assert we.success_test is None
     assert we.time_test is None
     assert mda.success_test.statistic == pytest.approx(n1_chi_squared(2, 4, 4, 4).statistic)
-    expected = stats.ttest_ind(np.log([20.0, 25.0]), np.log([10.0, 11.0, 12.0, 9.5]), equal_var=False)
+    expected = stats.ttest_ind(
+        np.log([20.0, 25.0]), np.log([10.0, 11.0, 12.0, 9.5]), equal_var=False
+    )
     assert mda.time_test.p_value == pytest.approx(expected.pvalue)
 
 
 def test_comparison_table_skips_the_time_test_with_one_success():
     t = comparison_table(
-        {"we": [record("we", True, 10.0), record("we", True, 12.0)], "mig": [record("mig", True, 9.0)]}
+        {
+            "we": [record("we", True, 10.0), record("we", True, 12.0)],
+            "mig": [record("mig", True, 9.0)],
+        }
     )
     assert t.rows[1].time_test is None
     assert t.rows[1].success_test is not None

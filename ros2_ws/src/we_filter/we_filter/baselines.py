@@ -57,10 +57,15 @@ class _DirectionFilter(_StatefulFilter):
         self.scope: str = _choice("scope", scope, SCOPES)
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(dof={self.dof}, post_rejection={self.post_rejection!r}, scope={self.scope!r})"
+        return (
+            f"{type(self).__name__}(dof={self.dof}, post_rejection={self.post_rejection!r}, "
+            f"scope={self.scope!r})"
+        )
 
-    def _decide(self, h: FloatArray, r: FloatArray, score: FloatArray) -> tuple[FloatArray, BoolArray]:
-        """Accept where ``score > 0`` (per component, or summed over the vector), else post-reject."""
+    def _decide(
+        self, h: FloatArray, r: FloatArray, score: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        """Accept where ``score > 0`` (per DOF or summed over the vector); else post-reject."""
         if self.scope == "vector":
             accepted = np.broadcast_to(score.sum(axis=-1, keepdims=True) > 0.0, h.shape).copy()
         else:
@@ -94,11 +99,13 @@ class OCIPFilter(_DirectionFilter):
     ) -> None:
         super().__init__(dof, post_rejection, scope, m_r, m_h, tolerance)
 
-    def step(self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None) -> FilterResult:
+    def step(
+        self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None
+    ) -> FilterResult:
         """Filter one step; ``grad`` is accepted for a uniform interface and ignored."""
-        h, r, previous = self._inputs(u_h, u_r)
+        h, r, den = self._inputs(u_h, u_r)
         c, accepted = self._decide(h, r, h * r)  # Eq. 1: u_H·u_R > 0
-        return self._finish(h, r, c, accepted, previous)
+        return self._finish(h, r, c, accepted, den)
 
 
 class MIGFilter(_DirectionFilter):
@@ -132,9 +139,11 @@ class MIGFilter(_DirectionFilter):
     ) -> None:
         super().__init__(dof, post_rejection, scope, m_r, m_h, tolerance)
 
-    def step(self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None) -> FilterResult:
+    def step(
+        self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None
+    ) -> FilterResult:
         """Filter one step with the task-cost gradient ``grad`` (default ``-u_r``)."""
-        h, r, previous = self._inputs(u_h, u_r)
+        h, r, den = self._inputs(u_h, u_r)
         if grad is None:
             g = -r
         else:
@@ -142,7 +151,7 @@ class MIGFilter(_DirectionFilter):
             if g.shape != h.shape:
                 raise WEFilterError(f"grad shape {g.shape} differs from u_h shape {h.shape}")
         c, accepted = self._decide(h, r, -(g * h))  # descent: ∇J·u_H < 0
-        return self._finish(h, r, c, accepted, previous)
+        return self._finish(h, r, c, accepted, den)
 
 
 class PassThrough(_StatefulFilter):
@@ -160,7 +169,9 @@ class PassThrough(_StatefulFilter):
     def __repr__(self) -> str:
         return f"PassThrough(dof={self.dof})"
 
-    def step(self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None) -> FilterResult:
+    def step(
+        self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None
+    ) -> FilterResult:
         """Return ``u_h`` as the command; ``u_r`` is checked and used for ``e_r`` only."""
-        h, r, previous = self._inputs(u_h, u_r)
-        return self._finish(h, r, h.copy(), np.ones(h.shape, dtype=bool), previous)
+        h, r, den = self._inputs(u_h, u_r)
+        return self._finish(h, r, h.copy(), np.ones(h.shape, dtype=bool), den)

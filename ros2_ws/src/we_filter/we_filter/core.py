@@ -131,6 +131,21 @@ class FilterResult:
     e_c: FloatArray
     effort: FloatArray
 
+    @classmethod
+    def _of(
+        cls,
+        u_con: FloatArray,
+        accepted: BoolArray,
+        e_r: FloatArray,
+        e_c: FloatArray,
+        effort: FloatArray,
+    ) -> FilterResult:
+        # The frozen __init__ makes five object.__setattr__ calls, 5% of a 7-DOF step; filters
+        # build their results through this equivalent shortcut.
+        res = object.__new__(cls)
+        res.__dict__.update(u_con=u_con, accepted=accepted, e_r=e_r, e_c=e_c, effort=effort)
+        return res
+
 
 def _signed_denominator(diff: FloatArray, tol: FloatArray) -> FloatArray:
     # Eq. 2 denominator: tol is added to the magnitude, with the sign of diff (+1 at 0, also -0.0).
@@ -184,11 +199,15 @@ def _per_dof(name: str, value: object, dof: int) -> FloatArray:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as err:
-        raise WEFilterError(f"{name} must be a number or a sequence of {dof}, got {value!r}") from err
+        raise WEFilterError(
+            f"{name} must be a number or a sequence of {dof}, got {value!r}"
+        ) from err
     if arr.ndim == 0:
         arr = np.full(dof, float(arr))
     if arr.shape != (dof,):
-        raise WEFilterError(f"{name} must be a scalar or have shape ({dof},), got shape {arr.shape}")
+        raise WEFilterError(
+            f"{name} must be a scalar or have shape ({dof},), got shape {arr.shape}"
+        )
     if np.isnan(arr).any():
         raise WEFilterError(f"{name} must not contain NaN, got {value!r}")
     arr += 0.0  # -0.0 -> +0.0 (see _StatefulFilter._den)
@@ -231,13 +250,11 @@ class _StatefulFilter:
     baselines can be compared with the WE-Filter on the same plots.
 
     Besides ``h0, r0, c0`` the state keeps what the next step needs of them, computed once:
-    ``r0 - h0`` and ``c0 - h0`` (the Eq. 2 differences) and ``m_R/2 c0^2 + m_H/2 h0^2`` (the
-    energy term of Eq. 3 before the impact).
+    ``D0 = [r0 - h0, c0 - h0]`` stacked (the Eq. 2 differences, so that both denominators take one
+    ufunc call) and ``E0 = m_R/2 c0^2 + m_H/2 h0^2`` (the Eq. 3 energy before the impact).
     """
 
-    def __init__(
-        self, dof: int, *, m_r: float, m_h: float, tolerance: float | ArrayLike
-    ) -> None:
+    def __init__(self, dof: int, *, m_r: float, m_h: float, tolerance: float | ArrayLike) -> None:
         self.dof: int = _positive_int("dof", dof)
         self.m_r: float = _finite_scalar("m_r", m_r, minimum=0.0, strict=True)
         self.m_h: float = _finite_scalar("m_h", m_h, minimum=0.0, strict=False)
@@ -245,14 +262,17 @@ class _StatefulFilter:
         self._tol_positive: bool = bool((self.tolerance > 0.0).all())
         # Per-DOF constant arrays: array-array ufuncs are cheaper than array-scalar ones.
         self._zero: FloatArray = np.zeros(self.dof)
+        self._dof_shape: tuple[int] = (self.dof,)
         self._half_m_r: FloatArray = np.full(self.dof, 0.5 * self.m_r)
         self._half_m_h: FloatArray = np.full(self.dof, 0.5 * self.m_h)
+        self._equal_masses: bool = self.m_r == self.m_h
         self.reset()
 
     def reset(self) -> None:
-        """Previous-step state (h0, r0, c0) back to zero; the next step may change the batch size."""
+        """Previous-step state (h0, r0, c0) back to zero; the next step may set a new batch size."""
         self._shape: tuple[int, ...] | None = None
-        self._h0 = self._r0 = self._c0 = self._dr0 = self._dc0 = self._E0 = self._zero
+        self._h0 = self._r0 = self._c0 = self._E0 = self._zero
+        self._D0: FloatArray = np.zeros((2, self.dof))  # [r0 - h0, c0 - h0]
 
     @property
     def state(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
@@ -262,31 +282,46 @@ class _StatefulFilter:
         return self._h0.copy(), self._r0.copy(), self._c0.copy()
 
     def _array(self, name: str, value: ArrayLike) -> FloatArray:
-        try:
-            arr = np.array(value, dtype=np.float64)  # a copy: the caller may reuse its buffer
-        except (TypeError, ValueError) as err:
-            raise WEFilterError(f"{name} must be numeric, got {value!r}") from err
-        shape = arr.shape
-        if len(shape) == 1 and shape[0] == self.dof:
-            # NaN*0 and inf*0 are NaN: one dot product checks finiteness.
-            finite = not math.isnan(arr.dot(self._zero))
-        elif len(shape) == 2 and shape[1] == self.dof and shape[0] >= 1:
-            finite = bool(np.isfinite(arr).all())
-        else:
-            raise WEFilterError(
-                f"{name} must have shape ({self.dof},) or (B, {self.dof}) with B >= 1, "
-                f"got shape {shape}"
-            )
-        if not finite:
-            raise WEFilterError(f"{name} must be finite (no NaN or inf), got {arr.tolist()}")
-        # -0.0 -> +0.0, so that differences of inputs are never -0.0 and copysign gives s = +1
-        # at 0 (Eq. 2).
-        return np.add(arr, self._zero, out=arr)
+        """``value`` as a new float array ``(dof,)`` or ``(B, dof)``, finite, with -0.0 as +0.0.
 
-    def _inputs(
-        self, u_h: ArrayLike, u_r: ArrayLike
-    ) -> tuple[FloatArray, FloatArray, _Previous]:
-        """Checked ``h, r`` and the previous-step quantities, broadcastable to their shape."""
+        A fresh array, because the caller may reuse its buffer; ``+ 0.0`` turns -0.0 into +0.0 so
+        that no difference of inputs is -0.0 and copysign gives ``s = +1`` at 0 (Eq. 2).
+        """
+        if (
+            type(value) is np.ndarray
+            and value.dtype == np.float64
+            and value.shape == self._dof_shape
+        ):
+            arr = value + self._zero  # the common case of one session, in one ufunc call
+        else:
+            try:
+                arr = np.array(value, dtype=np.float64)
+            except (TypeError, ValueError) as err:
+                raise WEFilterError(f"{name} must be numeric, got {value!r}") from err
+            shape = arr.shape
+            if not (
+                (len(shape) == 1 and shape[0] == self.dof)
+                or (len(shape) == 2 and shape[1] == self.dof and shape[0] >= 1)
+            ):
+                raise WEFilterError(
+                    f"{name} must have shape ({self.dof},) or (B, {self.dof}) with B >= 1, "
+                    f"got shape {shape}"
+                )
+            arr += self._zero
+        # NaN*0 and inf*0 are NaN: one dot product checks a single session's finiteness.
+        if arr.ndim == 1 and not math.isnan(arr.dot(self._zero)):
+            return arr
+        finite = np.isfinite(arr)
+        if finite.all():
+            return arr
+        where = tuple(int(k) for k in np.argwhere(~finite)[0])
+        raise WEFilterError(
+            f"{name} must be finite (no NaN or inf), got {arr[where]} at index {where}"
+            + (f" of {arr.tolist()}" if arr.ndim == 1 else "")
+        )
+
+    def _inputs(self, u_h: ArrayLike, u_r: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Checked ``h, r`` and the stacked Eq. 2 denominators ``[den_R, den_c]`` of this step."""
         h = self._array("u_h", u_h)
         r = self._array("u_r", u_r)
         if h.shape != r.shape:
@@ -296,12 +331,10 @@ class _StatefulFilter:
                 f"input shape {h.shape} differs from the session's shape {self._shape}; "
                 "call reset() before changing the batch size"
             )
-        return h, r, (self._dr0, self._dc0, self._E0)
-
-    def _den(self, diff: FloatArray) -> FloatArray:
-        # Eq. 2 denominator: tol added to the magnitude of diff, with its sign (+1 at +0.0; no
-        # difference computed here is -0.0 because inputs and bounds are normalised).
-        return diff + np.copysign(self.tolerance, diff)
+        # Eq. 2 denominators of e_R and e_c: tol added to the magnitude of r0 - h0 and c0 - h0,
+        # with their sign (+1 at +0.0; no stored difference is -0.0, inputs are normalised).
+        D0 = self._D0
+        return h, r, D0 + np.copysign(self.tolerance, D0)
 
     def _finish(
         self,
@@ -309,32 +342,32 @@ class _StatefulFilter:
         r: FloatArray,
         c: FloatArray,
         accepted: BoolArray,
-        previous: _Previous,
+        den: FloatArray,
         e_r: FloatArray | None = None,
     ) -> FilterResult:
         """WE diagnostics of the command ``c``, then commit the state (only on success)."""
-        dr0, dc0, E0 = previous
         if e_r is None:
-            e_r = self._ratio(h - r, dr0)  # Eq. 2
-        e_c = self._ratio(h - c, dc0)  # Eq. 2 with c
-        E = self._half_m_r * (c * c) + self._half_m_h * (h * h)
-        effort = E0 - E  # Eq. 3: W_c = m_R/2 (c0^2 - c^2) + m_H/2 (h0^2 - h^2)
+            e_r = self._ratio(h - r, den[0])  # Eq. 2
+        e_c = (h - c) / den[1] if self._tol_positive else self._ratio(h - c, den[1])  # Eq. 2, c
+        if self._equal_masses:  # one product less (the default masses are equal)
+            E = self._half_m_r * (c * c + h * h)
+        else:
+            E = self._half_m_r * (c * c) + self._half_m_h * (h * h)
+        effort = self._E0 - E  # Eq. 3: W_c = m_R/2 (c0^2 - c^2) + m_H/2 (h0^2 - h^2)
+        D = np.empty((2, *h.shape))
+        np.subtract(r, h, out=D[0])
+        np.subtract(c, h, out=D[1])
         self._shape = h.shape
-        self._h0, self._r0, self._c0 = h, r, c
-        self._dr0, self._dc0, self._E0 = r - h, c - h, E
-        return FilterResult(u_con=c.copy(), accepted=accepted, e_r=e_r, e_c=e_c, effort=effort)
+        self._h0, self._r0, self._c0, self._D0, self._E0 = h, r, c, D, E
+        return FilterResult._of(c.copy(), accepted, e_r, e_c, effort)
 
-    def _ratio(self, num: FloatArray, diff0: FloatArray) -> FloatArray:
-        """Eq. 2 ``num / ((x0 - h0) + s*tol)``; 0/0 (only with tol = 0) read as no disagreement."""
-        den = self._den(diff0)
+    def _ratio(self, num: FloatArray, den: FloatArray) -> FloatArray:
+        """Eq. 2 ``num / den``; 0/0 (only possible with tol = 0) read as no disagreement."""
         if self._tol_positive:
             return num / den
         with np.errstate(divide="ignore", invalid="ignore"):
             e = num / den
         return np.where(np.isnan(e), 0.0, e)
-
-
-_Previous = tuple[FloatArray, FloatArray, FloatArray]
 
 
 class WEFilter(_StatefulFilter):
@@ -367,8 +400,6 @@ class WEFilter(_StatefulFilter):
         self.e_bound: float = _finite_scalar("e_bound", e_bound, minimum=0.0, strict=False)
         self.bounds: tuple[FloatArray, FloatArray] | None = _bounds(bounds, self.dof)
         self._e_b: FloatArray = np.full(self.dof, self.e_bound)
-        # e_b*tol per DOF: the slack of the restitution constraint (proof, step 2).
-        self._eb_tol: FloatArray = self._e_b * self.tolerance
 
     def __repr__(self) -> str:
         return (
@@ -385,13 +416,14 @@ class WEFilter(_StatefulFilter):
         ``grad`` (a task-cost gradient, used by :class:`~we_filter.baselines.MIGFilter`) is
         accepted so that every filter has the same ``step`` signature, and ignored.
         """
-        h, r, previous = self._inputs(u_h, u_r)
-        _, dc0, _ = previous
+        h, r, den = self._inputs(u_h, u_r)
         e_b = self._e_b
         hr = h - r
-        e_r = self._ratio(hr, previous[0])  # Eq. 2: e_R = (h - r) / ((r0 - h0) + s*tol)
+        # Eq. 2: e_R = (h - r) / ((r0 - h0) + s*tol)
+        e_r = hr / den[0] if self._tol_positive else self._ratio(hr, den[0])
         accepted = np.abs(e_r) < e_b  # Eq. 5
-        rho = e_b * np.abs(dc0) + self._eb_tol  # |e_c| <= e_b  <=>  |h - c| <= rho (Eq. 6)
+        # |e_c| <= e_b  <=>  |h - c| <= rho = e_b (|c0 - h0| + tol) = e_b |den_c|  (Eq. 6)
+        rho = np.abs(den[1]) if self.e_bound == 1.0 else e_b * np.abs(den[1])
         p = h - np.maximum(np.minimum(hr, rho), -rho)  # far end of F = [h, r] ∩ [h - rho, h + rho]
         c = np.maximum(np.minimum(h, p), np.minimum(np.maximum(h, p), self._zero))  # Eq. 6
         if self.bounds is not None:
@@ -399,4 +431,4 @@ class WEFilter(_StatefulFilter):
             c = np.maximum(lower, np.minimum(c, upper))  # U wins when F ∩ U is empty
             accepted &= (h >= lower) & (h <= upper)
         np.copyto(c, h, where=accepted)  # Eq. 5: accepted components keep h
-        return self._finish(h, r, c, accepted, previous, e_r=e_r)
+        return self._finish(h, r, c, accepted, den, e_r=e_r)

@@ -40,7 +40,9 @@ def _spec(mode: str) -> tuple[type, dict[str, Any]]:
     try:
         return _SPECS[mode]
     except (KeyError, TypeError) as err:
-        raise WEFilterError(f"unknown filter mode {mode!r}; expected one of {', '.join(MODES)}") from err
+        raise WEFilterError(
+            f"unknown filter mode {mode!r}; expected one of {', '.join(MODES)}"
+        ) from err
 
 
 def mode_parameters(mode: str) -> tuple[str, ...]:

@@ -182,8 +182,14 @@ def success_rate(
         s, n = sum(outcomes), len(outcomes)
     else:
         s, n = successes, trials  # type: ignore[assignment]
-        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not isinstance(n, int | np.integer):
-            raise WEFilterError(f"successes and trials must be integers, got {successes!r}, {trials!r}")
+        if (
+            isinstance(s, bool)
+            or not isinstance(s, int | np.integer)
+            or not isinstance(n, int | np.integer)
+        ):
+            raise WEFilterError(
+                f"successes and trials must be integers, got {successes!r}, {trials!r}"
+            )
         s, n = int(s), int(n)
     if n < 0 or not 0 <= s <= n:
         raise WEFilterError(f"need 0 <= successes <= trials, got {s} of {n}")
@@ -267,7 +273,9 @@ def welch_t_test(a: npt.ArrayLike, b: npt.ArrayLike, *, log: bool = False) -> TT
         if not (np.isfinite(xa).all() and np.isfinite(xb).all()):
             raise WEFilterError("t-test samples must be finite")
     if len(xa) < 2 or len(xb) < 2:
-        raise WEFilterError(f"t-test needs at least 2 values per sample, got {len(xa)} and {len(xb)}")
+        raise WEFilterError(
+            f"t-test needs at least 2 values per sample, got {len(xa)} and {len(xb)}"
+        )
     va, vb = xa.var(ddof=1) / len(xa), xb.var(ddof=1) / len(xb)
     diff = float(xa.mean() - xb.mean())
     se2 = va + vb
@@ -286,7 +294,9 @@ class ChiSquaredTest:
     p_value: float
 
 
-def n1_chi_squared(successes_a: int, trials_a: int, successes_b: int, trials_b: int) -> ChiSquaredTest:
+def n1_chi_squared(
+    successes_a: int, trials_a: int, successes_b: int, trials_b: int
+) -> ChiSquaredTest:
     """N-1 chi-squared test of ``successes_a/trials_a`` against ``successes_b/trials_b``.
 
     With the 2x2 table ``[[a, b], [c, d]]`` (rows: modes; columns: success, failure), row totals
@@ -296,7 +306,9 @@ def n1_chi_squared(successes_a: int, trials_a: int, successes_b: int, trials_b: 
     """
     for name, s, n in (("a", successes_a, trials_a), ("b", successes_b, trials_b)):
         if n < 1 or not 0 <= s <= n:
-            raise WEFilterError(f"sample {name}: need 0 <= successes <= trials and trials >= 1, got {s} of {n}")
+            raise WEFilterError(
+                f"sample {name}: need 0 <= successes <= trials and trials >= 1, got {s} of {n}"
+            )
     a, b = successes_a, trials_a - successes_a
     c, d = successes_b, trials_b - successes_b
     m, n = a + b, c + d
@@ -332,9 +344,11 @@ def trial_record(
     success: bool,
     completion_time: float | None,
 ) -> TrialRecord:
-    """A :class:`TrialRecord` from a trial's ``(T, dof)`` logs of ``u_H``, ``u_con``, ``accepted``."""
+    """A :class:`TrialRecord` from a trial's ``(T, dof)`` logs of ``u_H``, ``u_con``, accepted."""
     if completion_time is not None and not (math.isfinite(completion_time) and completion_time > 0):
-        raise WEFilterError(f"completion_time must be None or finite and > 0, got {completion_time!r}")
+        raise WEFilterError(
+            f"completion_time must be None or finite and > 0, got {completion_time!r}"
+        )
     return TrialRecord(
         mode=mode,
         success=bool(success),
@@ -370,7 +384,9 @@ def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
     return float(x.mean()), float(x.std(ddof=1)) if len(x) > 1 else math.nan
 
 
-def summarize_mode(mode: str, trials: Sequence[TrialRecord], *, confidence: float = 0.95) -> ModeSummary:
+def summarize_mode(
+    mode: str, trials: Sequence[TrialRecord], *, confidence: float = 0.95
+) -> ModeSummary:
     """Aggregate the trials of one mode (they must all carry ``mode``)."""
     other = sorted({t.mode for t in trials} - {mode})
     if other:
@@ -444,7 +460,9 @@ class ComparisonTable:
                     "success_rate_laplace": s.success.laplace,
                     "success_ci_low": s.success.low,
                     "success_ci_high": s.success.high,
-                    "success_p_vs_ref": None if row.success_test is None else row.success_test.p_value,
+                    "success_p_vs_ref": None
+                    if row.success_test is None
+                    else row.success_test.p_value,
                     "time_geomean_s": s.time.mean,
                     "time_ci_low_s": s.time.low,
                     "time_ci_high_s": s.time.high,
@@ -464,12 +482,15 @@ class ComparisonTable:
         writer.writeheader()
         for rec in self.records():
             writer.writerow(
-                {k: "" if v is None or (isinstance(v, float) and math.isnan(v)) else v for k, v in rec.items()}
+                {
+                    k: "" if v is None or (isinstance(v, float) and math.isnan(v)) else v
+                    for k, v in rec.items()
+                }
             )
         return buf.getvalue()
 
     def to_markdown(self) -> str:
-        """A markdown table: success (Laplace, 95% CI), time (geometric mean, 95% CI), Eq. 8, Eq. 7."""
+        """Markdown: success (Laplace, 95% CI), time (geometric mean, 95% CI), Eq. 8, Eq. 7."""
         ref = self.reference
         head = (
             "| mode | n | success (Laplace) [95% CI] | p vs {r} | time (s, geo. mean) [95% CI] "
@@ -480,7 +501,8 @@ class ComparisonTable:
             s = row.summary
             lines.append(
                 f"| {s.mode} | {s.success.trials} "
-                f"| {_fmt(s.success.laplace, 2)} [{_fmt(s.success.low, 2)}, {_fmt(s.success.high, 2)}] "
+                f"| {_fmt(s.success.laplace, 2)} "
+                f"[{_fmt(s.success.low, 2)}, {_fmt(s.success.high, 2)}] "
                 f"| {_fmt(None if row.success_test is None else row.success_test.p_value)} "
                 f"| {_fmt(s.time.mean, 2)} [{_fmt(s.time.low, 2)}, {_fmt(s.time.high, 2)}] "
                 f"| {_fmt(None if row.time_test is None else row.time_test.p_value)} "

@@ -48,7 +48,7 @@ def _labels(labels: Sequence[str] | None, dof: int) -> list[str]:
 
 
 def _figure(rows: int, cols: int, title: str | None) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=(4.0 * cols, 1.9 * rows + 0.8), layout="constrained")
+    fig = Figure(figsize=(max(4.0 * cols, 7.0), 1.9 * rows + 0.8), layout="constrained")
     FigureCanvasAgg(fig)
     axes = np.atleast_2d(fig.subplots(rows, cols, sharex=True, squeeze=False))
     if title:

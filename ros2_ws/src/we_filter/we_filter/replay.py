@@ -259,9 +259,8 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
                 bag.write(out["filter_debug"], now, debug_msg(result.debug))
             if log is not None:
                 for event in result.events:
-                    log(
-                        f"[{event.level.upper()}] [{now / NS_PER_S:.9f}] [{logger}]: {event.message}"
-                    )
+                    stamp = f"{now / NS_PER_S:.9f}"
+                    log(f"[{event.level.upper()}] [{stamp}] [{logger}]: {event.message}")
 
         clock = _TimerClock(session, emit, bag, out["/diagnostics"], status_name(opts.node_name))
         for rec in records:

@@ -86,7 +86,9 @@ def _noise(seed: int, shape: tuple[int, ...], sd: float) -> FloatArray:
     return np.random.default_rng(seed).normal(0.0, sd, shape)
 
 
-def _finish(name: str, description: str, rate_hz: float, u_h: FloatArray, u_r: FloatArray) -> Scenario:
+def _finish(
+    name: str, description: str, rate_hz: float, u_h: FloatArray, u_r: FloatArray
+) -> Scenario:
     for arr in (u_h, u_r):
         arr.setflags(write=False)
     grad = -u_r  # steepest descent of the planner's cost: ∇J ∝ -u_R
@@ -148,9 +150,15 @@ def make_scenario(name: str, *, rate_hz: float = 30.0, duration_s: float = 3.0) 
     """The scenario ``name`` sampled at ``rate_hz`` (Hz) for ``duration_s`` (s)."""
     if name not in SCENARIOS:
         raise WEFilterError(f"unknown scenario {name!r}; expected one of {', '.join(SCENARIOS)}")
-    if not (np.isfinite(rate_hz) and rate_hz > 0 and np.isfinite(duration_s) and duration_s * rate_hz >= 1):
+    if not (
+        np.isfinite(rate_hz)
+        and rate_hz > 0
+        and np.isfinite(duration_s)
+        and duration_s * rate_hz >= 1
+    ):
         raise WEFilterError(
-            f"need rate_hz > 0 and at least one step, got rate_hz={rate_hz!r}, duration_s={duration_s!r}"
+            "need rate_hz > 0 and at least one step, "
+            f"got rate_hz={rate_hz!r}, duration_s={duration_s!r}"
         )
     return SCENARIOS[name](rate_hz=rate_hz, duration_s=duration_s)
 
@@ -183,6 +191,10 @@ def run_filter(
         for k in range(len(h))
     ]
     return Trace(
-        *(np.stack([getattr(res, name) for res in results]) if results else np.zeros((0, h.shape[1]))
-          for name in ("u_con", "accepted", "e_r", "e_c", "effort"))
+        *(
+            np.stack([getattr(res, name) for res in results])
+            if results
+            else np.zeros((0, h.shape[1]))
+            for name in ("u_con", "accepted", "e_r", "e_c", "effort")
+        )
     )

@@ -188,7 +188,7 @@ def status_name(node_name: str) -> str:
 
 def clamp_norm(vec: npt.NDArray[np.float64], limit: float) -> npt.NDArray[np.float64]:
     """``vec`` scaled down so that its Euclidean norm is at most ``limit`` (direction kept)."""
-    norm = float(np.linalg.norm(vec))
+    norm = math.hypot(*vec.tolist())
     if norm <= limit:
         return vec
     if limit <= 0.0:
@@ -254,6 +254,11 @@ class FilterSession:
         self._window: deque[npt.NDArray[np.bool_]] = deque(maxlen=config.diagnostics_window)
         self._gripper_window: deque[bool] = deque(maxlen=config.diagnostics_window)
         self._robot_stale_now = False
+        self._set_timeouts(config)
+
+    def _set_timeouts(self, config: SessionConfig) -> None:
+        self._human_timeout_ns = round(config.human_timeout_s * NS_PER_S)
+        self._robot_timeout_ns = round(config.robot_timeout_s * NS_PER_S)
 
     # ------------------------------------------------------------------ configuration
 
@@ -303,6 +308,7 @@ class FilterSession:
             self._gripper_window = deque(self._gripper_window, maxlen=config.diagnostics_window)
         if config.frame_id != self._config.frame_id:
             self._latched_frame = ""
+        self._set_timeouts(config)
         self._config = config
 
     def reset(self) -> None:
@@ -350,7 +356,7 @@ class FilterSession:
 
     def tick(self, now_ns: int) -> SessionOutput:
         """The dead-man watchdog: one zero per channel whose human input has timed out."""
-        timeout = round(self._config.human_timeout_s * NS_PER_S)
+        timeout = self._human_timeout_ns
         twist = gripper = None
         events: tuple[LogEvent, ...] = ()
         for channel in (self._twist, self._gripper):
@@ -377,7 +383,7 @@ class FilterSession:
 
     def deadline_ns(self) -> int | None:
         """The earliest time at which :meth:`tick` would stop a channel (None: nothing to stop)."""
-        timeout = round(self._config.human_timeout_s * NS_PER_S)
+        timeout = self._human_timeout_ns
         times = [
             c.human_time + timeout
             for c in (self._twist, self._gripper)
@@ -461,12 +467,12 @@ class FilterSession:
         )
 
     def _admit(
-        self, last_stamp: int | None, stamp_ns: int, now_ns: int, timeout_s: float, who: str
+        self, last_stamp: int | None, stamp_ns: int, now_ns: int, timeout_ns: int, who: str
     ) -> SessionOutput | None:
         """None if the stamp is in order and not from the future, else the drop's output."""
         if last_stamp is not None and stamp_ns < last_stamp:
             return self._dropped("dropped_out_of_order", now_ns, who, stamp_ns)
-        if stamp_ns - now_ns > round(timeout_s * NS_PER_S):
+        if stamp_ns - now_ns > timeout_ns:
             return self._dropped("dropped_future_stamp", now_ns, who, stamp_ns)
         return None
 
@@ -475,7 +481,7 @@ class FilterSession:
     ) -> SessionOutput:
         who = f"robot {channel.name}"
         refused = self._admit(
-            channel.last_robot_stamp, stamp_ns, now_ns, self._config.robot_timeout_s, who
+            channel.last_robot_stamp, stamp_ns, now_ns, self._robot_timeout_ns, who
         )
         if refused is not None:
             return refused
@@ -499,7 +505,9 @@ class FilterSession:
     ) -> SessionOutput:
         cfg = self._config
         who = f"human {channel.name}"
-        refused = self._admit(channel.last_human_stamp, stamp_ns, now_ns, cfg.human_timeout_s, who)
+        refused = self._admit(
+            channel.last_human_stamp, stamp_ns, now_ns, self._human_timeout_ns, who
+        )
         if refused is not None:
             return refused
         self._latch(frame)
@@ -507,7 +515,7 @@ class FilterSession:
         human_time = min(stamp_ns, now_ns)
         out_stamp = stamp_ns if cfg.output_stamp == "human" else now_ns
 
-        if now_ns - human_time >= round(cfg.human_timeout_s * NS_PER_S):
+        if now_ns - human_time >= self._human_timeout_ns:
             self._counters["stale_human"] += 1
             events = self._throttle.event(
                 now_ns,
@@ -526,7 +534,7 @@ class FilterSession:
         channel.human_time = human_time
         channel.holding = False
         robot_ok = channel.robot is not None and (
-            now_ns - channel.robot_time < round(cfg.robot_timeout_s * NS_PER_S)
+            now_ns - channel.robot_time < self._robot_timeout_ns
         )
         if channel is self._twist:
             self._robot_stale_now = not robot_ok
@@ -562,16 +570,18 @@ class FilterSession:
         if channel is self._twist:
             self._counters["twist_steps"] += 1
             self._window.append(accepted)
-            command = np.concatenate(
-                (clamp_norm(u_con[:3], cfg.max_linear), clamp_norm(u_con[3:], cfg.max_angular))
-            )
+            lin, ang = u_con[:3], u_con[3:]
+            lin_c, ang_c = clamp_norm(lin, cfg.max_linear), clamp_norm(ang, cfg.max_angular)
+            clamped = lin_c is not lin or ang_c is not ang
+            command = np.concatenate((lin_c, ang_c)) if clamped else u_con.copy()
             labels = TWIST_LABELS
         else:
             self._counters["gripper_steps"] += 1
             self._gripper_window.append(bool(accepted[0]))
             command = clamp_norm(u_con, cfg.max_gripper)
+            clamped = command is not u_con
             labels = GRIPPER_LABELS
-        if not np.array_equal(command, u_con):
+        if clamped:
             self._counters["clamped"] += 1
         debug = FilterDebug(
             stamp_ns=out_stamp,

@@ -30,10 +30,10 @@ from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.pose_error import orientation_error
 from we_filter.metrics import acceptance_ratio, mean_cosine_distance
 from we_filter.parameters import SessionConfig
-from we_filter.session import FilterSession
+from we_filter.session import DiagnosticsReport, FilterDebug, FilterSession
 from we_filter.stamped import NS_PER_S, StampedScalar, StampedTwist
 
-from sim_robot.config import BASE_FRAME
+from sim_robot.config import BASE_FRAME, SceneLayout, SimConfig
 from sim_robot.errors import SimRobotError
 from sim_robot.evaluation.operator import (
     OperatorObservation,
@@ -42,6 +42,7 @@ from sim_robot.evaluation.operator import (
     profile_by_name,
 )
 from sim_robot.observation import Observation
+from sim_robot.sim import PandaSim
 
 __all__ = [
     "EPISODE_MODES",
@@ -65,6 +66,14 @@ EPISODE_MODES: tuple[str, ...] = ("we", "mda", "ocip_robot", "mig", "passthrough
 
 #: Physics rate of the simulated arm (Hz); the control rate must divide it.
 PHYSICS_RATE = 240.0
+#: Seconds after both the planner and the operator have finished (released the object or given
+#: up) without the monitor reporting success: nothing will move any more, the episode ends as
+#: failed (``gave_up``) instead of idling to the time limit.
+GIVE_UP_AFTER = 3.0
+#: Rate (Hz) of the filter's diagnostics (as the node's timer) and of the recorded camera frames
+#: (low, to keep a recorded bag small).
+DIAGNOSTICS_RATE = 1.0
+IMAGE_RATE = 2.0
 
 
 @dataclass(frozen=True)
@@ -137,7 +146,10 @@ class EpisodeTrace:
     diagnostics (NaN and False in mode ``autonomy``, where ``u_h`` is NaN too). Poses after the
     tick: ``ee_position`` (N, 3) m, ``ee_orientation`` (N, 4) xyzw, ``gripper_opening`` (N,) m,
     ``object_position``/``object_orientation``, ``joint_positions``/``joint_velocities`` (N, 9)
-    for ``joint_names``; ``status`` (N,) the task status as JSON after the tick.
+    for ``joint_names``; ``status`` (N,) the task status as JSON after the tick. ``debug`` (N,)
+    the session's :class:`~we_filter.session.FilterDebug` of the twist and gripper steps of each
+    tick, ``diagnostics`` its 1 Hz reports, ``images`` ``(t, RGB)`` camera frames at
+    :data:`IMAGE_RATE` (all empty in mode ``autonomy``, images excepted).
     """
 
     t: FloatArray
@@ -157,6 +169,9 @@ class EpisodeTrace:
     joint_positions: FloatArray
     joint_velocities: FloatArray
     status: tuple[str, ...]
+    debug: tuple[tuple[FilterDebug, ...], ...] = ()
+    diagnostics: tuple[DiagnosticsReport, ...] = ()
+    images: tuple[tuple[float, npt.NDArray[np.uint8]], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -182,6 +197,7 @@ class EpisodeResult:
     cosine_distance: float | None
     acceptance_ratio: float | None
     regrasps: int
+    stalls: int
     clamped_steps: int
     trace: EpisodeTrace | None = field(default=None, compare=False)
     wall_time: float = field(default=0.0, compare=False)
@@ -207,6 +223,7 @@ class EpisodeResult:
             "cosine_distance": self.cosine_distance,
             "acceptance_ratio": self.acceptance_ratio,
             "regrasps": self.regrasps,
+            "stalls": self.stalls,
             "clamped_steps": self.clamped_steps,
             "wall_time": self.wall_time,
         }
@@ -255,9 +272,6 @@ class ClosedLoop:
     """The pieces of one episode wired together; :meth:`run` runs it to the end, once."""
 
     def __init__(self, spec: EpisodeSpec) -> None:
-        from sim_robot.config import SimConfig
-        from sim_robot.sim import PandaSim
-
         self.spec = spec
         settings = spec.settings
         scene_seed, planner_rng, operator_rng = episode_seeds(spec.seed, spec.index)
@@ -293,11 +307,14 @@ class ClosedLoop:
         accepted_all: list[BoolArray] = []
         clamped = 0
         steps = 0
+        idle_since: float | None = None
+        gave_up = False
         status = sim.status
         while not status.done:
             t = obs.sim_time
             plan = self.planner.step(t, obs.ee_position, obs.ee_orientation, obs.gripper_opening)
             u_r = np.asarray(plan.action, dtype=np.float64)
+            debugs: tuple[FilterDebug, ...] = ()
             if self.operator is None:
                 u_h = np.full(7, np.nan)
                 u_con, diag = u_r.copy(), _NO_DIAGNOSTICS
@@ -308,7 +325,7 @@ class ClosedLoop:
                     grad = task_cost_gradient(
                         plan, self.planner_config, u_r, obs.ee_position, obs.ee_orientation
                     )
-                u_con, diag = self._filter(t, u_h, u_r, grad)
+                u_con, diag, debugs = self._filter(t, u_h, u_r, grad)
                 u_h_all.append(u_h)
                 u_con_all.append(u_con)
                 accepted_all.append(diag[0])
@@ -317,21 +334,31 @@ class ClosedLoop:
             obs = sim.step()
             status = sim.status
             steps += 1
+            if plan.done and getattr(self.operator, "finished", True):
+                idle_since = t if idle_since is None else idle_since
+                if not status.done and t - idle_since >= GIVE_UP_AFTER:
+                    gave_up = True
+                    break
+            else:
+                idle_since = None
             if recorder is not None:
                 recorder.add(t, u_h, u_r, u_con, diag, obs, status.to_json())
+                recorder.debug.append(debugs)
+                self._record_slow(recorder, steps, obs.sim_time)
 
         cos_d = acc = None
         if u_h_all:
             cos_d = mean_cosine_distance(np.array(u_h_all), np.array(u_con_all))  # Eq. 7
             acc = acceptance_ratio(np.array(accepted_all), np.array(u_h_all))  # Eq. 8
-        regrasps = 0 if self.operator is None else int(getattr(self.operator, "regrasps", 0))
+        regrasps = int(getattr(self.operator, "regrasps", 0))
+        stalls = int(getattr(self.operator, "stalls", 0))
         return EpisodeResult(
             mode=spec.mode,
             index=spec.index,
             seed=spec.seed,
             profile=spec.profile if self.operator is not None else "none",
             success=bool(status.success),
-            failure_reason=str(status.failure_reason),
+            failure_reason="gave_up" if gave_up else str(status.failure_reason),
             knocked_over=bool(status.knocked_over),
             completion_time=None if not status.success else float(status.completion_time),
             duration=float(status.elapsed),
@@ -339,13 +366,22 @@ class ClosedLoop:
             cosine_distance=cos_d,
             acceptance_ratio=acc,
             regrasps=regrasps,
+            stalls=stalls,
             clamped_steps=clamped,
             trace=None if recorder is None else recorder.trace(),
         )
 
+    def _record_slow(self, recorder: _Recorder, steps: int, t: float) -> None:
+        """Diagnostics at DIAGNOSTICS_RATE and camera frames at IMAGE_RATE, on tick multiples."""
+        rate = self.spec.settings.control_rate
+        if self.session is not None and steps % max(1, round(rate / DIAGNOSTICS_RATE)) == 0:
+            recorder.diagnostics.append(self.session.diagnostics(round(t * NS_PER_S)))
+        if steps % max(1, round(rate / IMAGE_RATE)) == 0:
+            recorder.images.append((t, self.sim.render_camera()))
+
     def _filter(
         self, t: float, u_h: FloatArray, u_r: FloatArray, grad: FloatArray | None
-    ) -> tuple[FloatArray, _Diagnostics]:
+    ) -> tuple[FloatArray, _Diagnostics, tuple[FilterDebug, FilterDebug]]:
         """One step of the node's filter logic with both inputs stamped ``t``."""
         session = self.session
         now = round(t * NS_PER_S)
@@ -369,7 +405,7 @@ class ClosedLoop:
             np.concatenate([getattr(debugs[0], name), getattr(debugs[1], name)])
             for name in ("accepted", "e_r", "e_c", "effort")
         )
-        return u_con, diag  # type: ignore[return-value]
+        return u_con, diag, debugs  # type: ignore[return-value]
 
 
 def _grad(grad: FloatArray | None, part: slice) -> dict[str, FloatArray]:
@@ -404,8 +440,6 @@ def operator_task(first: Observation, planner: PlannerConfig) -> OperatorTask:
     Approach and lift heights are a person's, not the planner's waypoints: 10 cm above the grasp,
     lift by 20 cm (clear of the 7 cm holder), then straight over the bin.
     """
-    from sim_robot.config import SceneLayout
-
     layout = SceneLayout()
     return OperatorTask(
         grasp_offset=np.asarray(layout.pick_position) - first.object_position,
@@ -438,6 +472,9 @@ class _Recorder:
     def __init__(self, joint_names: tuple[str, ...]) -> None:
         self.joint_names = tuple(joint_names)
         self.rows: dict[str, list] = {name: [] for name in _TRACE_FIELDS}
+        self.debug: list[tuple[FilterDebug, ...]] = []
+        self.diagnostics: list[DiagnosticsReport] = []
+        self.images: list[tuple[float, npt.NDArray[np.uint8]]] = []
 
     def add(self, t, u_h, u_r, u_con, diag, obs: Observation, status: str) -> None:
         values = (
@@ -455,7 +492,13 @@ class _Recorder:
             for name, rows in self.rows.items()
         }
         data["accepted"] = data["accepted"].astype(bool)
-        return EpisodeTrace(joint_names=self.joint_names, **data)
+        return EpisodeTrace(
+            joint_names=self.joint_names,
+            debug=tuple(self.debug),
+            diagnostics=tuple(self.diagnostics),
+            images=tuple(self.images),
+            **data,
+        )
 
 
 _TRACE_FIELDS = (

@@ -301,6 +301,11 @@ class SimulatedOperator:
         return self._s.phase
 
     @property
+    def finished(self) -> bool:
+        """True once the operator has released the object over the bin (it does nothing more)."""
+        return self._s.phase is OperatorPhase.DONE
+
+    @property
     def stalls(self) -> int:
         """How often the operator gave up on a stalled arm and tried another motion."""
         return self._s.stalls

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.image import ImageData, bgr_to_image
 from hand_tracker.session import HandTrackerSession, SessionConfig, build_tracker
@@ -64,7 +63,8 @@ def test_moving_hand_gives_a_twist_stamped_with_the_frame_time(moving_hand, blan
     assert last.twist_frame_id == "panda_link0"
     assert last.twist[1] > 0.0  # image right: robot +y
     assert last.pose_frame_id == "hand_camera_optical_frame"
-    assert last.position is not None and last.position[2] > 0.0
+    assert last.position is not None
+    assert last.position[2] > 0.0
     assert last.refusal is None
 
 
@@ -80,7 +80,8 @@ def test_no_hand_gives_zero_twist_and_no_pose(blank_frame):
     assert not out.tracked
     np.testing.assert_array_equal(out.twist, 0.0)
     assert out.gripper_velocity == 0.0
-    assert out.position is None and out.orientation is None
+    assert out.position is None
+    assert out.orientation is None
     assert out.refusal is None
 
 
@@ -97,7 +98,8 @@ def test_bad_image_is_refused_with_zero_twist(moving_hand, blank_frame, image, m
     outs = [session.on_frame(blank_frame, k * PERIOD_NS) for k in range(6)]
     assert [o.tracked for o in outs] == [False] + [True] * 5  # engage_frames = 2
     out = session.on_image(image, 6 * PERIOD_NS)
-    assert out.refusal is not None and match.replace("\\", "") in out.refusal
+    assert out.refusal is not None
+    assert match.replace("\\", "") in out.refusal
     np.testing.assert_array_equal(out.twist, 0.0)
     assert out.gripper_velocity == 0.0
     assert not out.tracked
@@ -109,7 +111,8 @@ def test_bad_image_is_refused_with_zero_twist(moving_hand, blank_frame, image, m
 )
 def test_bad_frame_is_refused_not_raised(frame):
     out = session_for([]).on_frame(frame, NS)
-    assert out.refusal is not None and out.refusal.startswith("frame refused")
+    assert out.refusal is not None
+    assert out.refusal.startswith("frame refused")
     np.testing.assert_array_equal(out.twist, 0.0)
 
 
@@ -117,7 +120,8 @@ def test_stamp_going_back_is_refused_then_tracking_recovers(moving_hand, blank_f
     session = session_for(moving_hand)
     session.on_frame(blank_frame, 10 * NS)
     back = session.on_frame(blank_frame, 9 * NS)
-    assert back.refusal is not None and "stamp" in back.refusal
+    assert back.refusal is not None
+    assert "stamp" in back.refusal
     np.testing.assert_array_equal(back.twist, 0.0)
     assert session.on_frame(blank_frame, 9 * NS + PERIOD_NS).refusal is None
 
@@ -135,7 +139,8 @@ def test_depth_image_close_in_time_sets_the_depth(moving_hand, blank_frame):
 def test_bad_depth_image_is_refused_and_dropped(blank_frame):
     session = session_for([])
     refusal = session.on_depth(ImageData(2, 2, "mono16", 4, b"\0" * 8), NS)
-    assert refusal is not None and "mono16" in refusal
+    assert refusal is not None
+    assert "mono16" in refusal
 
 
 def test_annotated_image_is_produced_when_enabled(moving_hand, blank_frame):
@@ -168,3 +173,15 @@ def test_build_tracker_names_a_missing_parameter():
 def test_bad_session_config_is_refused(kwargs, match):
     with pytest.raises(HandTrackerError, match=match):
         SessionConfig(**kwargs)
+
+
+def test_core_and_session_import_without_rclpy_or_mediapipe():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hand_tracker, hand_tracker.session, hand_tracker.source;"
+        "print(sorted(m for m in ('rclpy', 'mediapipe') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

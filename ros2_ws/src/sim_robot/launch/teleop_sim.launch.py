@@ -1,14 +1,18 @@
 """The whole shared-control pipeline on the simulated arm, in namespace /teleop.
 
-    hand_tracker --human_twist/human_gripper--> we_filter --filtered_twist/filtered_gripper--> sim_robot
-    robot_policy --robot_twist/robot_gripper--^                          ee_pose/gripper_opening --'
+    hand_tracker --human_twist, human_gripper--> we_filter --filtered_twist, filtered_gripper-->
+    robot_policy --robot_twist, robot_gripper--^            sim_robot --ee_pose, gripper_opening-->
+    robot_policy (closing the loop)
+
+It lives in sim_robot, the package at the top of the dependency graph (sim_robot depends on
+we_filter, robot_policy and hand_tracker; none of them depends on it).
 
 Each node reads its own parameter file (``<package>/config/<node>.yaml``); the launch arguments
 below override single parameters on top of it.
 
-    ros2 launch we_filter teleop_sim.launch.py                              # webcam 0, headless
-    ros2 launch we_filter teleop_sim.launch.py source:=/path/to/hand.mp4 mode:=mda
-    ros2 launch we_filter teleop_sim.launch.py source:=/path/to/images/ gui:=true use_sim_time:=true
+    ros2 launch sim_robot teleop_sim.launch.py                              # webcam 0, headless
+    ros2 launch sim_robot teleop_sim.launch.py source:=/path/to/hand.mp4 loop:=true mode:=mda
+    ros2 launch sim_robot teleop_sim.launch.py source:=/path/to/images/ gui:=true use_sim_time:=true
 """
 
 from launch import LaunchDescription
@@ -29,6 +33,7 @@ def _config(package: str, filename: str) -> PathJoinSubstitution:
 def generate_launch_description() -> LaunchDescription:
     mode = LaunchConfiguration("mode")
     source = LaunchConfiguration("source")
+    loop = LaunchConfiguration("loop")
     gui = LaunchConfiguration("gui")
     use_sim_time = LaunchConfiguration("use_sim_time")
     # Typed explicitly: launch would read "0" as an int and "true" as a bool, and a parameter
@@ -46,6 +51,12 @@ def generate_launch_description() -> LaunchDescription:
             "source",
             default_value="0",
             description="Hand video: a camera device index, a video file, or a folder of images",
+        ),
+        DeclareLaunchArgument(
+            "loop",
+            default_value="false",
+            choices=["true", "false"],
+            description="Restart a video file or image folder when it ends",
         ),
         DeclareLaunchArgument(
             "gui",
@@ -68,10 +79,14 @@ def generate_launch_description() -> LaunchDescription:
             name="sim_robot",
             namespace=NAMESPACE,
             output="screen",
+            # The clock source: it publishes /clock and stamps with the simulated time itself, so
+            # it does not follow /clock (use_sim_time) like the others.
             parameters=[
                 _config("sim_robot", "sim_robot.yaml"),
-                {"gui": ParameterValue(gui, value_type=bool)},
-                sim_time,
+                {
+                    "gui": ParameterValue(gui, value_type=bool),
+                    "publish_clock": ParameterValue(use_sim_time, value_type=bool),
+                },
             ],
         ),
         Node(
@@ -102,7 +117,10 @@ def generate_launch_description() -> LaunchDescription:
             output="screen",
             parameters=[
                 _config("hand_tracker", "hand_tracker.yaml"),
-                {"source": ParameterValue(source, value_type=str)},
+                {
+                    "source": ParameterValue(source, value_type=str),
+                    "source_loop": ParameterValue(loop, value_type=bool),
+                },
                 sim_time,
             ],
         ),

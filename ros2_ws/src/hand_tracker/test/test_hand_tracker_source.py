@@ -3,7 +3,6 @@
 import cv2
 import numpy as np
 import pytest
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.source import CaptureSource, FolderSource, open_source
 

@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.mapping import TwistMapping, dead_band, parse_axis_map
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 vec = st.lists(st.floats(-5.0, 5.0, allow_nan=False), min_size=3, max_size=3)
 NO_BANDS = {

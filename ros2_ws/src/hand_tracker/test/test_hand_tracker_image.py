@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from hand_tracker.errors import HandTrackerError
+from hand_tracker.image import ImageData, bgr_to_image, image_to_bgr, image_to_depth
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
-from hand_tracker.errors import HandTrackerError
-from hand_tracker.image import ImageData, bgr_to_image, image_to_bgr, image_to_depth
 
 frames = arrays(
     np.uint8,

@@ -1,0 +1,192 @@
+"""ROS-free logic of the ``sim_robot`` node: command checks, timeouts, clock, camera rate, reset.
+
+Messages arrive as plain data (frame id, vectors, floats); every check happens here, so the node
+only converts messages. A twist is refused (the arm is then commanded zero) when a component is
+not finite, its frame is not an accepted one, or it exceeds ``refuse_factor`` times a speed limit
+(a unit or scaling bug upstream, not a wish to move fast); below that, beyond the limit, it is
+clamped by the simulator. Each input (twist, gripper) has its own timeout in simulated time: a
+source that falls silent is zeroed even while the other keeps talking. The clock is monotonic
+over episodes, so ``/clock`` never runs backwards across a reset.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from sim_robot.config import BASE_FRAME
+from sim_robot.errors import SimRobotError
+from sim_robot.monitor import TaskStatus
+from sim_robot.observation import Observation
+from sim_robot.sim import PandaSim
+
+__all__ = ["CommandVerdict", "SessionConfig", "SimSession", "SimTick"]
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """Node-level settings: accepted twist frames, refusal factor, camera rate (Hz, 0 = off)."""
+
+    accepted_frames: tuple[str, ...] = (BASE_FRAME,)
+    refuse_factor: float = 5.0
+    camera_rate: float = 5.0
+
+    def __post_init__(self) -> None:
+        frames = tuple(self.accepted_frames)
+        if not frames or not all(isinstance(f, str) and f for f in frames):
+            raise SimRobotError(f"accepted_frames must be non-empty frame ids, got {frames!r}")
+        object.__setattr__(self, "accepted_frames", frames)
+        if not (math.isfinite(self.refuse_factor) and self.refuse_factor >= 1.0):
+            raise SimRobotError(f"refuse_factor must be finite and >= 1, got {self.refuse_factor!r}")
+        if not (math.isfinite(self.camera_rate) and self.camera_rate >= 0.0):
+            raise SimRobotError(f"camera_rate must be finite and >= 0 Hz, got {self.camera_rate!r}")
+
+
+@dataclass(frozen=True)
+class CommandVerdict:
+    """What became of an incoming command: ``accepted`` (possibly ``clamped``) or refused with a
+    ``reason`` naming the offending value (for the node's log)."""
+
+    accepted: bool
+    clamped: bool = False
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class SimTick:
+    """One control tick's results: the observation, the task status, the monotonic session clock
+    (ns) to stamp messages and publish on ``/clock``, and a camera image when one was due."""
+
+    observation: Observation
+    status: TaskStatus
+    stamp_ns: int
+    image: npt.NDArray[np.uint8] | None
+
+
+class SimSession:
+    """Holds the latest commands and drives a ``PandaSim`` one control tick at a time."""
+
+    def __init__(self, sim: PandaSim, config: SessionConfig | None = None) -> None:
+        self._sim = sim
+        self._config = config if config is not None else SessionConfig()
+        if not isinstance(self._config, SessionConfig):
+            raise SimRobotError(f"config must be a SessionConfig, got {type(config).__name__}")
+        self._episode = 0
+        self._offset_ns = 0
+        self._start_episode()
+
+    @property
+    def sim(self) -> PandaSim:
+        """The simulator driven by this session."""
+        return self._sim
+
+    @property
+    def episode(self) -> int:
+        """Index of the current episode (0 for the first)."""
+        return self._episode
+
+    def _start_episode(self) -> None:
+        self._twist = np.zeros(6)
+        self._gripper = 0.0
+        self._twist_time = -math.inf
+        self._gripper_time = -math.inf
+        self._next_image_time = 0.0
+
+    def _now_ns(self) -> int:
+        return self._offset_ns + round(self._sim.sim_time * 1e9)
+
+    # -- incoming messages -------------------------------------------------------------------------
+
+    def on_twist(
+        self, frame_id: str, linear: npt.ArrayLike, angular: npt.ArrayLike
+    ) -> CommandVerdict:
+        """A ``filtered_twist``: linear (m/s) and angular (rad/s) velocity in ``frame_id``."""
+        self._twist = np.zeros(6)  # a refused command stops the arm rather than keeping the last
+        self._twist_time = self._sim.sim_time
+        if frame_id not in self._config.accepted_frames:
+            return CommandVerdict(
+                False,
+                reason=f"twist frame_id {frame_id!r} is not one of "
+                f"{list(self._config.accepted_frames)}",
+            )
+        try:
+            twist = np.concatenate(
+                [np.asarray(linear, dtype=float).reshape(3), np.asarray(angular, dtype=float).reshape(3)]
+            )
+        except (TypeError, ValueError) as err:
+            return CommandVerdict(False, reason=f"twist is not two 3-vectors: {err}")
+        if not np.all(np.isfinite(twist)):
+            return CommandVerdict(False, reason=f"twist has a non-finite component: {twist.tolist()}")
+        config = self._sim.config
+        factor = self._config.refuse_factor
+        linear_norm = float(np.linalg.norm(twist[:3]))
+        angular_norm = float(np.linalg.norm(twist[3:]))
+        if linear_norm > factor * config.max_linear_speed:
+            return CommandVerdict(
+                False,
+                reason=f"linear speed {linear_norm:.3g} m/s is more than {factor:g} x the limit "
+                f"{config.max_linear_speed:g} m/s",
+            )
+        if angular_norm > factor * config.max_angular_speed:
+            return CommandVerdict(
+                False,
+                reason=f"angular speed {angular_norm:.3g} rad/s is more than {factor:g} x the limit "
+                f"{config.max_angular_speed:g} rad/s",
+            )
+        self._twist = twist
+        clamped = linear_norm > config.max_linear_speed or angular_norm > config.max_angular_speed
+        return CommandVerdict(True, clamped=clamped)
+
+    def on_gripper(self, velocity: float) -> CommandVerdict:
+        """A ``filtered_gripper``: opening velocity (m/s, positive opens)."""
+        self._gripper = 0.0
+        self._gripper_time = self._sim.sim_time
+        try:
+            g = float(velocity)
+        except (TypeError, ValueError):
+            return CommandVerdict(False, reason=f"gripper velocity {velocity!r} is not a number")
+        limit = self._sim.config.max_gripper_speed
+        if not math.isfinite(g):
+            return CommandVerdict(False, reason=f"gripper velocity {g!r} is not finite")
+        if abs(g) > self._config.refuse_factor * limit:
+            return CommandVerdict(
+                False,
+                reason=f"gripper velocity {g:.3g} m/s is more than "
+                f"{self._config.refuse_factor:g} x the limit {limit:g} m/s",
+            )
+        self._gripper = g
+        return CommandVerdict(True, clamped=abs(g) > limit)
+
+    # -- ticking -------------------------------------------------------------------------------------
+
+    def tick(self) -> SimTick:
+        """Command the arm with the fresh inputs (zero for a silent one) and advance one tick."""
+        sim = self._sim
+        now = sim.sim_time
+        timeout = sim.config.command_timeout
+        twist = self._twist if now - self._twist_time < timeout else np.zeros(6)
+        gripper = self._gripper if now - self._gripper_time < timeout else 0.0
+        sim.command(twist, gripper)
+        observation = sim.step()
+        image = None
+        rate = self._config.camera_rate
+        if rate > 0.0 and observation.sim_time >= self._next_image_time - 1e-9:
+            image = sim.render_camera()
+            self._next_image_time = observation.sim_time + 1.0 / rate
+        return SimTick(observation, sim.status, self._now_ns(), image)
+
+    def reset(self) -> str:
+        """Start the next episode (seed = configured seed + episode index); a summary message."""
+        self._offset_ns = self._now_ns() + round(self._sim.config.control_period * 1e9)
+        self._episode += 1
+        seed = self._sim.config.seed + self._episode
+        self._sim.reset(seed)
+        self._start_episode()
+        return f"episode {self._episode} started with seed {seed}"
+
+    def stamp_ns(self) -> int:
+        """The session clock now (ns): monotonic over episodes."""
+        return self._now_ns()

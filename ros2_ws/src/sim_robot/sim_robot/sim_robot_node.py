@@ -1,0 +1,213 @@
+"""``sim_robot_node``: the PyBullet Panda as a ROS 2 node (I/O only; logic in ``session``).
+
+Topics (node-relative; the launch file uses namespace ``/teleop``):
+
+* in: ``filtered_twist`` (geometry_msgs/TwistStamped, frame ``panda_link0``) and
+  ``filtered_gripper`` (std_msgs/Float64, m/s), sensor-data QoS;
+* out: ``/joint_states`` (sensor_msgs/JointState), ``ee_pose`` (geometry_msgs/PoseStamped),
+  ``gripper_opening`` (std_msgs/Float64, m), ``task_status`` (std_msgs/String, JSON object),
+  ``camera/image_raw`` (sensor_msgs/Image, rgb8, at ``camera_rate``) and ``/clock``
+  (rosgraph_msgs/Clock) with ``publish_clock:=true``;
+* service ``~/reset`` (std_srvs/Trigger): a new episode with the next seed.
+
+A wall-clock timer advances the simulation one control tick per ``1 / (control_hz x
+real_time_factor)`` s and publishes the state after each tick.
+"""
+
+from __future__ import annotations
+
+import array
+import json
+
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Float64, Header, String
+from std_srvs.srv import Trigger
+
+from sim_robot.config import BASE_FRAME
+from sim_robot.errors import SimRobotError
+from sim_robot.parameters import PARAMETERS, ParameterSpec, settings_from_parameters
+from sim_robot.session import SimSession, SimTick
+from sim_robot.sim import PandaSim
+
+__all__ = ["SimRobotNode", "main"]
+
+_QOS_DEPTH = 10
+_LOG_THROTTLE_S = 1.0
+_TYPES = {
+    "double": ParameterType.PARAMETER_DOUBLE,
+    "integer": ParameterType.PARAMETER_INTEGER,
+    "bool": ParameterType.PARAMETER_BOOL,
+    "string": ParameterType.PARAMETER_STRING,
+}
+
+
+def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(
+        name=spec.name, type=_TYPES[spec.kind], description=spec.description, read_only=True
+    )
+    if spec.bounds is not None:
+        low, high = spec.bounds
+        descriptor.additional_constraints = f"in [{low}, {high}]"
+        if spec.kind == "double":
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
+            ]
+        else:
+            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+    return descriptor
+
+
+def _time(stamp_ns: int) -> Time:
+    return Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+
+
+class SimRobotNode(Node):
+    """Publishes the simulated arm's state and executes the filtered commands."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("sim_robot", **kwargs)
+        values = {}
+        for spec in PARAMETERS:
+            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
+            values[spec.name] = self.get_parameter(spec.name).value
+        settings = settings_from_parameters(values)
+        self._publish_clock = settings.publish_clock
+        self._sim = PandaSim(settings.sim)
+        self._session = SimSession(self._sim, settings.session)
+
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", _QOS_DEPTH)
+        self._pose_pub = self.create_publisher(PoseStamped, "ee_pose", _QOS_DEPTH)
+        self._opening_pub = self.create_publisher(Float64, "gripper_opening", _QOS_DEPTH)
+        self._status_pub = self.create_publisher(String, "task_status", _QOS_DEPTH)
+        # Reliable: it matches both reliable and best-effort subscribers.
+        self._image_pub = self.create_publisher(Image, "camera/image_raw", 2)
+        self._clock_pub = (
+            self.create_publisher(Clock, "/clock", _QOS_DEPTH) if self._publish_clock else None
+        )
+        self._reset_srv = self.create_service(Trigger, "~/reset", self._on_reset)
+        period = settings.sim.control_period / settings.real_time_factor
+        self._timer = self.create_timer(period, self._on_tick)
+        self.create_subscription(
+            TwistStamped, "filtered_twist", self._on_twist, qos_profile_sensor_data
+        )
+        self.create_subscription(Float64, "filtered_gripper", self._on_gripper, qos_profile_sensor_data)
+        self.get_logger().info(
+            f"sim_robot: Panda in PyBullet ({'GUI' if settings.sim.gui else 'DIRECT'}), "
+            f"{settings.sim.control_hz:g} Hz control, real-time factor {settings.real_time_factor:g}"
+        )
+
+    # -- inputs ------------------------------------------------------------------------------------
+
+    def _on_twist(self, msg: TwistStamped) -> None:
+        linear, angular = msg.twist.linear, msg.twist.angular
+        verdict = self._session.on_twist(
+            msg.header.frame_id, (linear.x, linear.y, linear.z), (angular.x, angular.y, angular.z)
+        )
+        if not verdict.accepted:
+            self.get_logger().warning(
+                f"refused filtered_twist, commanding zero: {verdict.reason}",
+                throttle_duration_sec=_LOG_THROTTLE_S,
+            )
+        elif verdict.clamped:
+            self.get_logger().info(
+                "filtered_twist beyond the speed limits, clamped to them",
+                throttle_duration_sec=_LOG_THROTTLE_S,
+            )
+
+    def _on_gripper(self, msg: Float64) -> None:
+        verdict = self._session.on_gripper(msg.data)
+        if not verdict.accepted:
+            self.get_logger().warning(
+                f"refused filtered_gripper, commanding zero: {verdict.reason}",
+                throttle_duration_sec=_LOG_THROTTLE_S,
+            )
+        elif verdict.clamped:
+            self.get_logger().info(
+                "filtered_gripper beyond the speed limit, clamped to it",
+                throttle_duration_sec=_LOG_THROTTLE_S,
+            )
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        try:
+            response.message = self._session.reset()
+            response.success = True
+        except SimRobotError as err:
+            response.success = False
+            response.message = f"reset failed: {err}"
+            self.get_logger().error(response.message)
+        return response
+
+    # -- outputs -----------------------------------------------------------------------------------
+
+    def _on_tick(self) -> None:
+        try:
+            tick = self._session.tick()
+        except SimRobotError as err:
+            self.get_logger().error(f"simulation tick failed: {err}", throttle_duration_sec=1.0)
+            return
+        self._publish(tick)
+
+    def _publish(self, tick: SimTick) -> None:
+        if self._clock_pub is not None:
+            stamp = _time(tick.stamp_ns)
+            self._clock_pub.publish(Clock(clock=stamp))
+        else:
+            stamp = self.get_clock().now().to_msg()
+        obs = tick.observation
+        self._joint_pub.publish(
+            JointState(
+                header=Header(stamp=stamp, frame_id=""),
+                name=list(obs.joint_names),
+                position=obs.joint_positions.tolist(),
+                velocity=obs.joint_velocities.tolist(),
+            )
+        )
+        pose = PoseStamped(header=Header(stamp=stamp, frame_id=BASE_FRAME))
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
+            float(v) for v in obs.ee_position
+        )
+        o = pose.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in obs.ee_orientation)
+        self._pose_pub.publish(pose)
+        self._opening_pub.publish(Float64(data=float(obs.gripper_opening)))
+        status = {**tick.status.to_dict(), "episode": self._session.episode, "seed": self._sim.seed}
+        self._status_pub.publish(String(data=json.dumps(status, sort_keys=True)))
+        if tick.image is not None:
+            height, width, _ = tick.image.shape
+            self._image_pub.publish(
+                Image(
+                    header=Header(stamp=stamp, frame_id="camera"),
+                    height=height,
+                    width=width,
+                    encoding="rgb8",
+                    is_bigendian=0,
+                    step=width * 3,
+                    data=array.array("B", tick.image.tobytes()),
+                )
+            )
+
+    def destroy_node(self) -> None:
+        self._sim.close()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimRobotNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,137 @@
+"""SimSession: the node's message handling without ROS."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_robot import BASE_FRAME, PandaSim, SimConfig, SimRobotError
+from sim_robot.session import SessionConfig, SimSession
+
+
+@pytest.fixture
+def session(sim):
+    sim.reset(0)
+    return SimSession(sim, SessionConfig(camera_rate=0.0))
+
+
+def _run(session, ticks, twist=None, gripper=None):
+    tick = None
+    for _ in range(ticks):
+        if twist is not None:
+            session.on_twist(BASE_FRAME, twist[:3], twist[3:])
+        if gripper is not None:
+            session.on_gripper(gripper)
+        tick = session.tick()
+    return tick
+
+
+def test_accepted_twist_moves_the_arm(session):
+    start = session.sim.observe().ee_position
+    tick = _run(session, 30, twist=[0.1, 0, 0, 0, 0, 0])
+    assert tick.observation.ee_position[0] - start[0] > 0.04
+
+
+@pytest.mark.parametrize("frame", ["", "world", "panda_hand"])
+def test_twist_in_another_frame_is_refused_naming_it_and_stops_the_arm(session, frame):
+    _run(session, 10, twist=[0.1, 0, 0, 0, 0, 0])
+    verdict = session.on_twist(frame, [0.1, 0, 0], [0, 0, 0])
+    assert not verdict.accepted
+    assert repr(frame) in verdict.reason
+    before = session.tick().observation.ee_position
+    after = _run(session, 20).observation.ee_position
+    assert np.linalg.norm(after - before) < 2e-3
+
+
+@pytest.mark.parametrize(
+    ("linear", "angular"), [([np.nan, 0, 0], [0, 0, 0]), ([0, 0, 0], [0, np.inf, 0])]
+)
+def test_non_finite_twist_is_refused(session, linear, angular):
+    verdict = session.on_twist(BASE_FRAME, linear, angular)
+    assert not verdict.accepted
+    assert "non-finite" in verdict.reason
+
+
+def test_misshapen_twist_is_refused(session):
+    verdict = session.on_twist(BASE_FRAME, [0.1, 0.0], [0.0, 0.0, 0.0])
+    assert not verdict.accepted
+
+
+def test_twist_slightly_beyond_the_limit_is_clamped(session):
+    verdict = session.on_twist(BASE_FRAME, [0.8, 0, 0], [0, 0, 0])
+    assert verdict.accepted
+    assert verdict.clamped
+
+
+def test_twist_far_beyond_the_limit_is_refused_not_clamped(session):
+    verdict = session.on_twist(BASE_FRAME, [0.0, 0.0, -100.0], [0, 0, 0])
+    assert not verdict.accepted
+    assert "100 m/s" in verdict.reason
+    start = session.sim.observe().ee_position
+    after = _run(session, 20).observation.ee_position
+    assert np.linalg.norm(after - start) < 2e-3
+
+
+@pytest.mark.parametrize(("value", "accepted"), [(0.05, True), (0.3, True), (5.0, False)])
+def test_gripper_velocity_is_clamped_or_refused_by_magnitude(session, value, accepted):
+    assert session.on_gripper(value).accepted is accepted
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "open"])
+def test_non_numeric_or_non_finite_gripper_velocity_is_refused(session, value):
+    assert not session.on_gripper(value).accepted
+
+
+def test_silent_twist_source_is_zeroed_while_the_gripper_keeps_talking(session):
+    session.on_twist(BASE_FRAME, [0.1, 0, 0], [0, 0, 0])
+    timeout_ticks = round(session.sim.config.command_timeout * session.sim.config.control_hz)
+    _run(session, timeout_ticks + 2, gripper=-0.02)
+    before = session.sim.observe().ee_position
+    after = _run(session, 20, gripper=-0.02).observation
+    assert np.linalg.norm(after.ee_position - before) < 1e-3
+    assert after.gripper_opening < 0.07  # the gripper command still acts
+
+
+def test_camera_images_come_at_the_configured_rate(sim):
+    sim.reset(0)
+    session = SimSession(sim, SessionConfig(camera_rate=10.0))
+    images = [session.tick().image for _ in range(60)]  # 1 s of simulated time
+    shots = [image for image in images if image is not None]
+    assert len(shots) == 10
+    assert shots[0].shape == (sim.config.camera.height, sim.config.camera.width, 3)
+
+
+def test_clock_is_monotonic_across_a_reset(session):
+    stamps = [session.tick().stamp_ns for _ in range(5)]
+    message = session.reset()
+    assert "episode 1" in message
+    assert session.sim.seed == session.sim.config.seed + 1
+    stamps += [session.tick().stamp_ns for _ in range(5)]
+    assert all(later > earlier for earlier, later in zip(stamps, stamps[1:], strict=False))
+    assert session.sim.sim_time == pytest.approx(5 / 60)
+
+
+def test_reset_starts_an_episode_without_the_old_commands(session):
+    _run(session, 5, twist=[0.1, 0, 0, 0, 0, 0])
+    session.reset()
+    start = session.sim.observe().ee_position
+    after = _run(session, 10).observation.ee_position
+    assert np.linalg.norm(after - start) < 1e-3
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"accepted_frames": ()}, "accepted_frames"),
+        ({"refuse_factor": 0.5}, "refuse_factor"),
+        ({"camera_rate": -1.0}, "camera_rate"),
+    ],
+)
+def test_session_config_refuses_bad_values(kwargs, match):
+    with pytest.raises(SimRobotError, match=match):
+        SessionConfig(**kwargs)
+
+
+def test_session_refuses_a_config_of_the_wrong_type():
+    with PandaSim(SimConfig()) as instance, pytest.raises(SimRobotError, match="SessionConfig"):
+        SimSession(instance, {"camera_rate": 1.0})

@@ -1,0 +1,46 @@
+"""The sim_robot node's parameter table and its conversion to settings (no ROS)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim_robot import SimRobotError
+from sim_robot.parameters import PARAMETERS, settings_from_parameters
+
+
+def test_defaults_build_the_default_settings():
+    settings = settings_from_parameters({})
+    assert settings.sim.control_hz == 60.0
+    assert settings.real_time_factor == 1.0
+    assert settings.publish_clock is False
+    assert settings.session.camera_rate == 5.0
+
+
+@pytest.mark.parametrize("spec", PARAMETERS, ids=lambda s: s.name)
+def test_every_default_lies_in_its_range_and_has_a_matching_type(spec):
+    expected = {"double": float, "integer": int, "bool": bool, "string": str}[spec.kind]
+    assert type(spec.default) is expected
+    if spec.bounds is not None:
+        assert spec.bounds[0] <= spec.default <= spec.bounds[1]
+    assert spec.description
+
+
+def test_values_reach_the_configurations():
+    settings = settings_from_parameters(
+        {"holder_x": 0.5, "bin_y": 0.25, "camera_width": 64, "refuse_factor": 3.0, "seed": 9}
+    )
+    assert settings.sim.layout.holder_position == (0.5, -0.15)
+    assert settings.sim.layout.bin_position == (0.45, 0.25)
+    assert settings.sim.camera.width == 64
+    assert settings.session.refuse_factor == 3.0
+    assert settings.sim.seed == 9
+
+
+def test_control_rate_that_does_not_divide_the_physics_rate_is_refused():
+    with pytest.raises(SimRobotError, match="divide"):
+        settings_from_parameters({"control_hz": 100.0})
+
+
+def test_unknown_parameter_is_refused_naming_it():
+    with pytest.raises(SimRobotError, match="speed_limit"):
+        settings_from_parameters({"speed_limit": 1.0})

@@ -1,0 +1,145 @@
+"""The sim_robot node through rclpy (the in-memory double where rclpy is missing)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
+
+from sim_robot import SimRobotError
+from sim_robot.sim_robot_node import SimRobotNode
+
+FAST = [Parameter("real_time_factor", value=100.0)]
+
+
+@pytest.fixture
+def probe(make_node):
+    node = make_node("probe", namespace="/teleop")
+    got = {"pose": [], "joints": [], "opening": [], "status": [], "image": [], "clock": []}
+    node.create_subscription(PoseStamped, "ee_pose", got["pose"].append, 10)
+    node.create_subscription(JointState, "/joint_states", got["joints"].append, 10)
+    node.create_subscription(Float64, "gripper_opening", got["opening"].append, 10)
+    node.create_subscription(String, "task_status", got["status"].append, 10)
+    node.create_subscription(Image, "camera/image_raw", got["image"].append, 10)
+    node.create_subscription(Clock, "/clock", got["clock"].append, 10)
+    node.got = got
+    node.twist_pub = node.create_publisher(TwistStamped, "filtered_twist", 10)
+    node.gripper_pub = node.create_publisher(Float64, "filtered_gripper", 10)
+    return node
+
+
+def _twist(frame="panda_link0", vx=0.0, vy=0.0):
+    msg = TwistStamped()
+    msg.header.frame_id = frame
+    msg.twist.linear.x = vx
+    msg.twist.linear.y = vy
+    return msg
+
+
+def test_node_publishes_pose_joints_opening_and_status(make_node, probe, spin_until):
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=FAST)
+    got = probe.got
+    assert spin_until(lambda: got["pose"] and got["joints"] and got["opening"] and got["status"])
+    pose = got["pose"][-1]
+    assert pose.header.frame_id == "panda_link0"
+    assert 0.25 < pose.pose.position.x < 0.35
+    assert len(got["joints"][-1].name) == 9
+    assert got["opening"][-1].data == pytest.approx(0.08, abs=1e-3)
+    status = json.loads(got["status"][-1].data)
+    assert status["done"] is False
+    assert status["episode"] == 0
+
+
+def test_filtered_twist_moves_the_end_effector(make_node, probe, spin_until):
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=FAST)
+    got = probe.got
+    assert spin_until(lambda: got["pose"])
+    start = got["pose"][-1].pose.position.y
+
+    def pushed() -> bool:
+        probe.twist_pub.publish(_twist(vy=0.2))
+        return got["pose"][-1].pose.position.y - start > 0.03
+
+    assert spin_until(pushed)
+
+
+def test_twist_in_a_wrong_frame_is_refused_and_logged(make_node, probe, spin_until, capfd):
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=FAST)
+    got = probe.got
+    assert spin_until(lambda: got["pose"])
+    start = got["pose"][-1].pose.position.y
+    count = len(got["pose"])
+
+    def sent_many() -> bool:
+        probe.twist_pub.publish(_twist(frame="world", vy=0.2))
+        return len(got["pose"]) > count + 30
+
+    assert spin_until(sent_many)
+    assert abs(got["pose"][-1].pose.position.y - start) < 2e-3
+    assert "'world'" in capfd.readouterr().err
+
+
+def test_non_finite_twist_is_refused_without_a_crash(make_node, probe, spin_until, capfd):
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=FAST)
+    got = probe.got
+    assert spin_until(lambda: got["pose"])
+    count = len(got["pose"])
+
+    def sent() -> bool:
+        probe.twist_pub.publish(_twist(vx=math.nan))
+        probe.gripper_pub.publish(Float64(data=math.inf))
+        return len(got["pose"]) > count + 10
+
+    assert spin_until(sent)
+    assert all(math.isfinite(p.pose.position.x) for p in got["pose"])
+    err = capfd.readouterr().err
+    assert "non-finite" in err
+    assert "gripper velocity inf" in err
+
+
+def test_reset_service_starts_the_next_episode(make_node, probe, spin_until):
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=FAST)
+    client = probe.create_client(Trigger, "/teleop/sim_robot/reset")
+    assert spin_until(client.service_is_ready)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(future.done)
+    assert future.result().success
+    assert "episode 1" in future.result().message
+    got = probe.got
+    assert spin_until(lambda: got["status"] and json.loads(got["status"][-1].data)["episode"] == 1)
+
+
+def test_clock_and_camera_are_published_when_asked(make_node, probe, spin_until):
+    overrides = [
+        *FAST,
+        Parameter("publish_clock", value=True),
+        Parameter("camera_rate", value=30.0),
+        Parameter("camera_width", value=32),
+        Parameter("camera_height", value=24),
+    ]
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=overrides)
+    got = probe.got
+    assert spin_until(lambda: len(got["clock"]) >= 3 and got["image"])
+    stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in got["clock"]]
+    assert stamps == sorted(stamps)
+    assert stamps[1] - stamps[0] == pytest.approx(1e9 / 60, abs=1)
+    image = got["image"][-1]
+    assert (image.width, image.height, image.encoding, image.step) == (32, 24, "rgb8", 96)
+    assert len(image.data) == 32 * 24 * 3
+
+
+def test_parameter_out_of_its_range_is_refused_at_start(make_node):
+    with pytest.raises(Exception, match="max_linear_speed"):
+        make_node(SimRobotNode, parameter_overrides=[Parameter("max_linear_speed", value=50.0)])
+
+
+def test_inconsistent_parameters_are_refused_with_a_clear_message(make_node):
+    with pytest.raises(SimRobotError, match="divide"):
+        make_node(SimRobotNode, parameter_overrides=[Parameter("control_hz", value=100.0)])

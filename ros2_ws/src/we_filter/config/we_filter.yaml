@@ -1,0 +1,33 @@
+# Parameters of we_filter_node, at their defaults (see docs/we_filter_node.md).
+# Launch: ros2 launch we_filter we_filter.launch.py params_file:=<this file>
+# Replay: we_filter_replay IN OUT --ros-args --params-file <this file>
+/**/we_filter:
+  ros__parameters:
+    # Filter: we (WE-Filter), mda (OCIP, zero post-rejection), ocip_robot (OCIP, robot post-rejection), passthrough (human action unchanged). Changing it resets the state. (one of we, mda, ocip_robot, passthrough)
+    mode: "we"
+    # Robot mass m_R of the impact model (kg). (in [0.001, 1000.0])
+    m_r: 0.5
+    # Human (operator) mass m_H of the impact model (effort only). (in [0.0, 1000.0])
+    m_h: 0.5
+    # Bound on the coefficient of restitution e_R for an admissible human action. (in [0.0, 1000.0])
+    e_bound: 1.0
+    # Tolerance tol of Eq. 2 (m/s, rad/s): the disagreement that counts as noise. (in [0.0, 1.0])
+    tolerance: 0.01
+    # A robot twist (or gripper) input older than this (s) is stale: the output is zero. (in [0.01, 10.0])
+    robot_timeout_s: 0.2
+    # Dead-man: a human input older than this (s) stops the arm with one zero and holds. (in [0.01, 10.0])
+    human_timeout_s: 0.2
+    # Limit on the norm of the output linear velocity (m/s); direction is preserved. (in [0.0, 10.0])
+    max_linear: 0.5
+    # Limit on the norm of the output angular velocity (rad/s); direction is preserved. (in [0.0, 20.0])
+    max_angular: 1.0
+    # Limit on the magnitude of the output gripper opening velocity (m/s). (in [0.0, 1.0])
+    max_gripper: 0.1
+    # Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: take the first frame seen.
+    frame_id: "panda_link0"
+    # Stamp of the filtered twist: now (node clock at publication, as MoveIt Servo needs) or human (the human input's stamp). (one of now, human)
+    output_stamp: "now"
+    # human_twist is geometry_msgs/TwistStamped; false: plain geometry_msgs/Twist (teleop_twist_joy, spacenav), stamped on arrival with an empty frame. (read-only: start-up only)
+    human_input_stamped: true
+    # Number of recent filter steps over which diagnostics report the acceptance ratio. (in [1, 100000])
+    diagnostics_window: 100

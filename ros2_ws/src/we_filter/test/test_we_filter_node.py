@@ -1,0 +1,353 @@
+"""we_filter_node through rclpy (the in-memory double here, real rclpy in the ROS 2 image).
+
+The node runs on simulated time driven by the ``sim_clock`` fixture, so timeouts are exact and no
+assertion depends on wall-clock speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import Trigger
+from we_filter.errors import WEFilterError
+from we_filter.factory import make_filter
+from we_filter.we_filter_node import WEFilterNode, main
+
+T0 = 100.0  # s of simulated time at the start of each test
+FRAME = "panda_link0"
+H = [0.1, -0.05, 0.02, 0.2, -0.1, 0.05]
+R = [0.08, 0.04, 0.02, 0.1, 0.1, -0.05]
+
+
+def stamp(seconds: float) -> Time:
+    ns = round(seconds * 1e9)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def twist_stamped(seconds: float, vec, frame: str = FRAME) -> TwistStamped:
+    msg = TwistStamped()
+    msg.header.stamp = stamp(seconds)
+    msg.header.frame_id = frame
+    fill_twist(msg.twist, vec)
+    return msg
+
+
+def fill_twist(twist: Twist, vec) -> Twist:
+    (twist.linear.x, twist.linear.y, twist.linear.z) = (float(v) for v in vec[:3])
+    (twist.angular.x, twist.angular.y, twist.angular.z) = (float(v) for v in vec[3:])
+    return twist
+
+
+def as_vec(msg: TwistStamped) -> list[float]:
+    t = msg.twist
+    return [t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z]
+
+
+def to_ns(t: Time) -> int:
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
+@dataclass
+class Rig:
+    node: WEFilterNode
+    pubs: dict
+    spin_until: object
+    sim_clock: object
+    twists: list = field(default_factory=list)
+    grippers: list = field(default_factory=list)
+    debug: list = field(default_factory=list)
+    diagnostics: list = field(default_factory=list)
+
+    def send(self, topic: str, msg) -> None:
+        self.pubs[topic].publish(msg)
+
+    def human(self, vec=H, at: float | None = None, frame: str = FRAME) -> None:
+        t = self.sim_clock.now_ns / 1e9 if at is None else at
+        self.send("human_twist", twist_stamped(t, vec, frame))
+
+    def robot(self, vec=R, at: float | None = None, frame: str = FRAME) -> None:
+        t = self.sim_clock.now_ns / 1e9 if at is None else at
+        self.send("robot_twist", twist_stamped(t, vec, frame))
+
+    def wait_twists(self, n: int) -> list[list[float]]:
+        assert self.spin_until(lambda: len(self.twists) >= n), f"{len(self.twists)} of {n} twists"
+        return [as_vec(m) for m in self.twists]
+
+    def settle(self) -> None:
+        """Spin until nothing more arrives (bounded by iterations, not time)."""
+        self.spin_until(lambda: False, timeout_sec=0.3, max_iterations=30)
+
+
+@pytest.fixture
+def rig(make_node, sim_clock, spin_until):
+    sim = [Parameter("use_sim_time", value=True)]
+
+    def build(*, human_type=TwistStamped, **params) -> Rig:
+        sim_clock.set(T0)
+        overrides = sim + [Parameter(k, value=v) for k, v in params.items()]
+        node = make_node(WEFilterNode, namespace="/teleop", parameter_overrides=overrides)
+        probe = make_node("probe", namespace="/teleop", parameter_overrides=sim)
+        types = {
+            "human_twist": human_type,
+            "robot_twist": TwistStamped,
+            "human_gripper": Float64,
+            "robot_gripper": Float64,
+        }
+        pubs = {name: probe.create_publisher(t, name, 10) for name, t in types.items()}
+        r = Rig(node, pubs, spin_until, sim_clock)
+        probe.create_subscription(TwistStamped, "filtered_twist", r.twists.append, 10)
+        probe.create_subscription(Float64, "filtered_gripper", r.grippers.append, 10)
+        probe.create_subscription(Float64MultiArray, "filter_debug", r.debug.append, 10)
+        probe.create_subscription(DiagnosticArray, "/diagnostics", r.diagnostics.append, 10)
+        assert spin_until(
+            lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
+            and node.count_subscribers("/teleop/filtered_twist") > 0
+        )
+        sim_clock.set(T0)
+        return r
+
+    return build
+
+
+# ---------------------------------------------------------------- filtering
+
+
+def test_node_publishes_the_core_filter_output_for_each_human_twist(rig):
+    r = rig(mode="we")
+    ref = make_filter("we", dof=6)
+    r.robot()
+    r.settle()
+    r.human()
+    (got,) = r.wait_twists(1)
+    np.testing.assert_allclose(got, ref.step(H, R).u_con, rtol=0, atol=0)
+    assert r.twists[0].header.frame_id == FRAME
+
+
+def test_output_stamp_is_the_node_clock_at_publication(rig):
+    r = rig(mode="passthrough")
+    r.robot()
+    r.settle()
+    r.human(at=T0 - 0.05)  # an older (but fresh enough) hand-tracker stamp
+    r.wait_twists(1)
+    assert to_ns(r.twists[0].header.stamp) == round(T0 * 1e9)
+
+
+def test_debug_topic_carries_the_labelled_layout(rig):
+    r = rig(mode="we")
+    r.robot()
+    r.settle()
+    r.human()
+    assert r.spin_until(lambda: r.debug)
+    dims = r.debug[0].layout.dim
+    assert [d.label for d in dims] == ["e_R,e_c,W_c,accepted", "vx,vy,vz,wx,wy,wz"]
+    expected = make_filter("we", dof=6).step(H, R)
+    np.testing.assert_array_equal(np.array(r.debug[0].data[18:24]), expected.accepted.astype(float))
+
+
+def test_plain_twist_human_input_takes_the_frame_parameter(rig):
+    r = rig(human_type=Twist, mode="passthrough", human_input_stamped=False, frame_id="base")
+    r.robot(frame="base")
+    r.settle()
+    r.send("human_twist", fill_twist(Twist(), H))
+    (got,) = r.wait_twists(1)
+    assert got == H
+    assert r.twists[0].header.frame_id == "base"
+
+
+def test_gripper_channel_is_filtered_and_published(rig):
+    r = rig(mode="passthrough")
+    r.send("robot_gripper", Float64(data=0.01))
+    r.settle()
+    r.send("human_gripper", Float64(data=0.03))
+    assert r.spin_until(lambda: r.grippers)
+    assert r.grippers[0].data == 0.03
+
+
+# ---------------------------------------------------------------- safety
+
+
+def test_missing_robot_twist_publishes_zero_not_the_human_twist(rig):
+    r = rig(mode="passthrough")
+    r.human()
+    (got,) = r.wait_twists(1)
+    assert got == [0.0] * 6
+
+
+def test_stale_robot_twist_publishes_zero(rig):
+    r = rig(mode="passthrough", robot_timeout_s=0.1, human_timeout_s=1.0)
+    r.robot()
+    r.settle()
+    r.sim_clock.advance(0.15)
+    r.human()
+    (got,) = r.wait_twists(1)
+    assert got == [0.0] * 6
+
+
+def test_deadman_publishes_one_zero_then_holds(rig):
+    r = rig(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0)
+    r.robot()
+    r.settle()
+    r.human()
+    r.wait_twists(1)
+    r.sim_clock.advance(0.25)
+    got = r.wait_twists(2)
+    assert got[1] == [0.0] * 6
+    for _ in range(5):
+        r.sim_clock.advance(0.1)
+    r.settle()
+    assert len(r.twists) == 2
+
+
+def test_non_finite_human_twist_is_dropped_and_counted(rig):
+    r = rig(mode="passthrough")
+    r.robot()
+    r.settle()
+    r.human(vec=[math.nan, 0, 0, 0, 0, 0])
+    r.settle()
+    assert r.twists == []
+    assert r.node.session.counters["dropped_nonfinite"] == 1
+
+
+def test_frame_mismatch_is_refused_with_a_logged_error(rig, capfd):
+    r = rig(mode="passthrough")
+    r.robot()
+    r.settle()
+    r.human(frame="world")
+    assert r.spin_until(lambda: r.node.session.counters["frame_refused"] == 1)
+    r.settle()
+    assert r.twists == []
+    assert "frame_id 'world' differs from the expected 'panda_link0'" in capfd.readouterr().err
+
+
+def test_output_is_clamped_to_the_limits(rig):
+    r = rig(mode="passthrough", max_linear=0.05, max_angular=0.1)
+    r.robot()
+    r.settle()
+    r.human(vec=[0.3, 0.4, 0.0, 0.0, 0.0, 1.0])
+    (got,) = r.wait_twists(1)
+    np.testing.assert_allclose(got, [0.03, 0.04, 0.0, 0.0, 0.0, 0.1])
+
+
+# ---------------------------------------------------------------- parameters and services
+
+
+def test_parameters_are_declared_with_ranges(rig):
+    r = rig()
+    desc = r.node.describe_parameters(["m_r"])[0]
+    assert desc.floating_point_range[0].from_value == pytest.approx(1e-3)
+    assert r.node.get_parameter("mode").value == "we"
+
+
+@pytest.mark.parametrize(
+    ("param", "reason"),
+    [
+        (Parameter("mode", value="mig"), "one of we, mda"),
+        (Parameter("e_bound", value=-1.0), ""),
+        (Parameter("human_input_stamped", value=False), ""),
+    ],
+    ids=["unknown_mode", "out_of_range", "read_only"],
+)
+def test_invalid_parameter_change_is_refused_and_changes_nothing(rig, param, reason):
+    r = rig(mode="passthrough")
+    (result,) = r.node.set_parameters([param])
+    assert not result.successful
+    assert reason in result.reason
+    assert r.node.session.config.mode == "passthrough"
+    assert r.node.get_parameter("e_bound").value == 1.0
+    assert r.node.get_parameter("human_input_stamped").value is True
+
+
+def test_valid_parameter_change_applies_to_the_session(rig):
+    r = rig(mode="passthrough")
+    (result,) = r.node.set_parameters([Parameter("max_linear", value=0.05)])
+    assert result.successful
+    assert r.node.session.config.max_linear == 0.05
+
+
+def test_changing_the_mode_resets_the_filter_state(rig):
+    r = rig(mode="we")
+    ref = make_filter("we", dof=6)
+    r.robot()
+    r.settle()
+    r.human()
+    r.wait_twists(1)
+    assert r.node.set_parameters([Parameter("mode", value="mda")])[0].successful
+    assert r.node.set_parameters([Parameter("mode", value="we")])[0].successful
+    r.sim_clock.advance(0.01)
+    r.robot()
+    r.settle()
+    r.human(vec=[3 * v for v in H])
+    got = r.wait_twists(2)
+    np.testing.assert_array_equal(got[1], ref.step([3 * v for v in H], R).u_con)
+
+
+def test_reset_service_resets_the_filter_state(rig, make_node):
+    r = rig(mode="we")
+    r.robot()
+    r.settle()
+    r.human()
+    r.wait_twists(1)
+    client_node = make_node("reset_client", namespace="/teleop")
+    client = client_node.create_client(Trigger, "/teleop/we_filter/reset")
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert r.spin_until(future.done)
+    assert future.result().success
+    r.sim_clock.advance(0.01)
+    r.robot()
+    r.settle()
+    r.human(vec=[3 * v for v in H])
+    got = r.wait_twists(2)
+    np.testing.assert_array_equal(
+        got[1], make_filter("we", dof=6).step([3 * v for v in H], R).u_con
+    )
+
+
+def test_invalid_startup_parameters_refuse_to_start(make_node):
+    with pytest.raises(WEFilterError, match="'mode' = 'bogus'"):
+        make_node(WEFilterNode, parameter_overrides=[Parameter("mode", value="bogus")])
+
+
+@pytest.mark.parametrize(
+    ("param", "error"),
+    [
+        (Parameter("m_r", value=-1.0), InvalidParameterValueException),
+        (Parameter("m_r", value=1), InvalidParameterTypeException),
+    ],
+    ids=["out_of_range", "int_for_double"],
+)
+def test_startup_parameters_outside_their_descriptor_are_refused(make_node, param, error):
+    with pytest.raises(error):
+        make_node(WEFilterNode, parameter_overrides=[param])
+
+
+def test_main_exits_with_status_1_on_refused_parameters(capfd):
+    status = main(["we_filter_node", "--ros-args", "-p", "mode:=bogus"])
+    assert status == 1
+    assert "refusing to start" in capfd.readouterr().err
+
+
+def test_diagnostics_are_published_every_second(rig):
+    r = rig(mode="mda")
+    r.robot()
+    r.settle()
+    r.human()
+    r.wait_twists(1)
+    before = len(r.diagnostics)
+    r.sim_clock.advance(1.0)
+    assert r.spin_until(lambda: len(r.diagnostics) > before)
+    (status,) = r.diagnostics[-1].status
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.name == "we_filter: filter"
+    assert values["mode"] == "mda"
+    assert values["twist_steps"] == "1"
+    assert "acceptance_ratio" in values

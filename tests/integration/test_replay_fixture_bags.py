@@ -1,0 +1,199 @@
+"""we_filter_replay over the generated fixture bags, checked message by message against the core
+filters (``we_filter.factory.make_filter``) stepped directly on the recorded inputs.
+
+The bags are generated into a temporary directory by ``tests/fixtures/make_fixture_bags.py``
+(deterministic, seeded), not committed: they are regenerated in well under a second.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from we_filter.bag_io import (
+    DIAGNOSTIC_ARRAY,
+    FLOAT64,
+    FLOAT64_MULTI_ARRAY,
+    TWIST,
+    TWIST_STAMPED,
+    read_bag,
+)
+from we_filter.factory import make_filter
+from we_filter.replay import main
+from we_filter.stamped import NS_PER_S, stamp_to_ns, twist_from_msg, twist_from_twist_stamped
+
+_GENERATOR = Path(__file__).resolve().parents[1] / "fixtures" / "make_fixture_bags.py"
+_spec = importlib.util.spec_from_file_location("make_fixture_bags", _GENERATOR)
+fixtures = importlib.util.module_from_spec(_spec)
+sys.modules.setdefault(_spec.name, fixtures)  # dataclasses look their module up there
+_spec.loader.exec_module(fixtures)
+
+NS = "/teleop"
+INPUTS = {
+    f"{NS}/human_twist": (TWIST_STAMPED, TWIST),
+    f"{NS}/robot_twist": TWIST_STAMPED,
+    f"{NS}/human_gripper": FLOAT64,
+    f"{NS}/robot_gripper": FLOAT64,
+}
+OUTPUTS = {
+    f"{NS}/filtered_twist": TWIST_STAMPED,
+    f"{NS}/filtered_gripper": FLOAT64,
+    f"{NS}/filter_debug": FLOAT64_MULTI_ARRAY,
+    "/diagnostics": DIAGNOSTIC_ARRAY,
+}
+# Limits wide enough that no clamping hides the filter's own output.
+WIDE = ["-p", "max_linear:=10.0", "-p", "max_angular:=20.0", "-p", "max_gripper:=1.0"]
+TIMEOUT_NS = NS_PER_S // 5  # human_timeout_s default 0.2
+NOMINAL = [f for f in fixtures.FIXTURES if f.name in ("nominal_mcap", "nominal_sqlite3")]
+ACCEPTED = [f for f in fixtures.FIXTURES if not f.refused]
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    return fixtures.make_fixture_bags(tmp_path_factory.mktemp("fixtures"))
+
+
+def ros_params(fixture, mode):
+    args = ["--ros-args", "-p", f"mode:={mode}", *WIDE]
+    for name, value in fixture.parameters.items():
+        args += ["-p", f"{name}:={str(value).lower() if isinstance(value, bool) else value}"]
+    return args
+
+
+def run(bag, out, args):
+    code = main([str(bag), str(out), *args])
+    assert code == 0
+    return list(read_bag(out, OUTPUTS))
+
+
+def expected_outputs(bag, mode):
+    """What the node must publish: one core filter step per human input with the latest robot
+    input (twist and gripper separately), then the dead-man zero after the last human input."""
+    twist_ref, grip_ref = make_filter(mode, dof=6), make_filter(mode, dof=1)
+    robot_twist = robot_grip = None
+    twists, grips, debug = [], [], []
+    last_twist_stamp = last_grip_time = None
+    for rec in read_bag(bag, INPUTS):
+        t = rec.log_time_ns
+        if rec.topic.endswith("robot_twist"):
+            robot_twist = twist_from_twist_stamped(rec.msg).twist
+        elif rec.topic.endswith("robot_gripper"):
+            robot_grip = np.array([rec.msg.data])
+        elif rec.topic.endswith("human_twist"):
+            plain = (
+                twist_from_msg(rec.msg, t)
+                if rec.msgtype == TWIST
+                else twist_from_twist_stamped(rec.msg)
+            )
+            res = twist_ref.step(plain.twist, robot_twist)
+            twists.append((t, res.u_con))
+            debug.append((t, "vx,vy,vz,wx,wy,wz", res))
+            last_twist_stamp = plain.stamp_ns
+        else:
+            res = grip_ref.step([rec.msg.data], robot_grip)
+            grips.append((t, res.u_con[0]))
+            debug.append((t, "g", res))
+            last_grip_time = t
+    twists.append((last_twist_stamp + TIMEOUT_NS, np.zeros(6)))
+    grips.append((last_grip_time + TIMEOUT_NS, 0.0))
+    return twists, grips, debug
+
+
+@pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough"])
+@pytest.mark.parametrize("fixture", [*NOMINAL, *[f for f in ACCEPTED if f.name == "plain_twist"]],
+                         ids=lambda f: f.name)  # fmt: skip
+def test_every_output_message_matches_the_core_filter(bags, tmp_path, fixture, mode):
+    got = run(bags[fixture.name], tmp_path / "out", ros_params(fixture, mode))
+    twists, grips, debug = expected_outputs(bags[fixture.name], mode)
+
+    out_twists = [r for r in got if r.topic.endswith("filtered_twist")]
+    assert len(out_twists) == len(twists)
+    for rec, (t, u_con) in zip(out_twists, twists, strict=True):
+        plain = twist_from_twist_stamped(rec.msg)
+        assert rec.log_time_ns == t
+        assert plain.stamp_ns == t  # a fresh stamp from the (recorded) clock
+        assert plain.frame_id == "panda_link0"
+        np.testing.assert_array_equal(plain.twist, u_con)
+
+    out_grips = [r for r in got if r.topic.endswith("filtered_gripper")]
+    assert [(r.log_time_ns, r.msg.data) for r in out_grips] == grips
+
+    out_debug = [r for r in got if r.topic.endswith("filter_debug")]
+    assert len(out_debug) == len(debug)
+    for rec, (t, labels, res) in zip(out_debug, debug, strict=True):
+        assert rec.log_time_ns == t
+        assert rec.msg.layout.dim[1].label == labels
+        rows = np.asarray(rec.msg.data).reshape(4, -1)
+        np.testing.assert_array_equal(rows[0], res.e_r)
+        np.testing.assert_array_equal(rows[1], res.e_c)
+        np.testing.assert_array_equal(rows[2], res.effort)
+        np.testing.assert_array_equal(rows[3], res.accepted.astype(float))
+
+
+def test_diagnostics_report_the_acceptance_ratio_of_the_recording(bags, tmp_path):
+    got = run(bags["nominal_mcap"], tmp_path / "out", ros_params(NOMINAL[0], "mda"))
+    diags = [r for r in got if r.topic == "/diagnostics"]
+    start = next(r.log_time_ns for r in read_bag(bags["nominal_mcap"], INPUTS))
+    assert [r.log_time_ns - start for r in diags] == [k * NS_PER_S for k in range(1, 5)]
+    values = {kv.key: kv.value for kv in diags[0].msg.status[0].values}
+    _, _, debug = expected_outputs(bags["nominal_mcap"], "mda")
+    window = [res.accepted for t, lbl, res in debug if lbl != "g" and t <= start + NS_PER_S]
+    expected = np.mean(np.array(window[-100:], dtype=float))
+    assert float(values["acceptance_ratio"]) == pytest.approx(expected, rel=1e-5)
+    assert stamp_to_ns(diags[0].msg.header.stamp) == start + NS_PER_S
+
+
+def test_faults_bag_drops_stops_and_resumes_where_the_faults_are(bags, tmp_path, capsys):
+    got = run(bags["faults"], tmp_path / "out", ros_params(ACCEPTED[0], "we"))
+    summary = capsys.readouterr().out
+    assert "'dropped_nonfinite': 1" in summary
+    assert "'dropped_out_of_order': 1" in summary
+    assert "'frame_refused': 1" in summary
+    t0 = fixtures.T0_NS
+    twists = [
+        ((r.log_time_ns - t0) / NS_PER_S, twist_from_twist_stamped(r.msg).twist)
+        for r in got
+        if r.topic.endswith("filtered_twist")
+    ]
+    gap_start, gap_end = fixtures.FAULT_ROBOT_GAP_S
+    in_robot_gap = [u for t, u in twists if gap_start + 0.21 < t < gap_end]
+    assert in_robot_gap
+    assert all(not u.any() for u in in_robot_gap)  # stale robot: zero, never the human command
+    pause_start, pause_end = fixtures.FAULT_HUMAN_GAP_S
+    during_pause = [(t, u) for t, u in twists if pause_start < t < pause_end]
+    assert len(during_pause) == 1  # exactly one dead-man zero, then the node holds
+    assert not during_pause[0][1].any()
+    after = [u for t, u in twists if pause_end + 0.05 < t < pause_end + 0.5]
+    assert after
+    assert all(u.any() for u in after)  # resumed filtering
+
+
+@pytest.mark.parametrize("name", ["wrong_type", "missing_robot"])
+def test_refused_bags_exit_non_zero_without_an_output_bag(bags, tmp_path, capsys, name):
+    assert main([str(bags[name]), str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert "robot_twist" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("fixture", ACCEPTED, ids=lambda f: f.name)
+def test_two_replays_give_identical_bags(bags, tmp_path, fixture):
+    for run_dir in ("a", "b"):
+        (tmp_path / run_dir).mkdir()
+        run(bags[fixture.name], tmp_path / run_dir / "out", ros_params(fixture, "we"))
+    for name in ("out.mcap", "metadata.yaml"):
+        first = (tmp_path / "a" / "out" / name).read_bytes()
+        assert first == (tmp_path / "b" / "out" / name).read_bytes()
+
+
+def test_fixture_generator_is_deterministic(tmp_path):
+    a = fixtures.make_fixture_bags(tmp_path / "a")
+    b = fixtures.make_fixture_bags(tmp_path / "b")
+    for name in a:
+        files_a = sorted(p.name for p in a[name].iterdir())
+        assert files_a == sorted(p.name for p in b[name].iterdir())
+        for f in files_a:
+            assert (a[name] / f).read_bytes() == (b[name] / f).read_bytes(), f"{name}/{f}"
