@@ -21,7 +21,10 @@ setup(
     zip_safe=True,
     maintainer="WE-Filter maintainers",
     maintainer_email="we-filter@example.org",
-    description="MediaPipe hand tracking that turns an operator's palm pose and aperture into an end-effector twist and gripper command.",
+    description=(
+        "MediaPipe hand tracking that turns an operator's palm pose "
+        "and aperture into an end-effector twist and gripper command."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

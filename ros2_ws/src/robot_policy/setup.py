@@ -21,7 +21,9 @@ setup(
     zip_safe=True,
     maintainer="WE-Filter maintainers",
     maintainer_email="we-filter@example.org",
-    description="Autonomous pick-and-place planner that proposes the robot's twist and gripper action.",
+    description=(
+        "Autonomous pick-and-place planner that proposes the robot's " "twist and gripper action."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

@@ -21,7 +21,10 @@ setup(
     zip_safe=True,
     maintainer="WE-Filter maintainers",
     maintainer_email="we-filter@example.org",
-    description="PyBullet Franka Panda stand-in for the arm, its task monitor, and the closed-loop evaluation.",
+    description=(
+        "PyBullet Franka Panda stand-in for the arm, its task "
+        "monitor, and the closed-loop evaluation."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

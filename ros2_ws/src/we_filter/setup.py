@@ -21,7 +21,10 @@ setup(
     zip_safe=True,
     maintainer="WE-Filter maintainers",
     maintainer_email="we-filter@example.org",
-    description="WE-Filter (work-energy) shared-control filter, its baselines, metrics, ROS 2 node and rosbag replay.",
+    description=(
+        "WE-Filter (work-energy) shared-control filter, its "
+        "baselines, metrics, ROS 2 node and rosbag replay."
+    ),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

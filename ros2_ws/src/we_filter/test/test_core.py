@@ -361,3 +361,29 @@ def test_a_lone_bad_value_in_a_batch_is_refused():
     with pytest.raises(WEFilterError, match="u_h must be finite"):
         f.step(h, np.zeros((3, 2)))
     assert f.state is None
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    seq=st.lists(st.tuples(action, action), min_size=1, max_size=4),
+    tol=tolerance,
+    e_b=e_bound,
+    lower=st.floats(-1.0, 0.0),
+    upper=st.floats(0.0, 1.0),
+)
+def test_closed_form_with_bounds_matches_dense_grid_or_returns_the_human_side_bound(
+    seq, tol, e_b, lower, upper
+):
+    f = WEFilter(DOF, e_bound=e_b, tolerance=tol, bounds=(lower, upper))
+    for h, r in seq:
+        prev = f.state or (np.zeros(DOF),) * 3
+        res = f.step(h, r)
+        assert np.all((res.u_con >= lower) & (res.u_con <= upper))
+        for i in range(DOF):
+            args = (h[i], r[i], prev[0][i], prev[1][i], prev[2][i], tol, e_b, 0.5, 0.5)
+            c_ref, acc_ref = reference_command(*args, lower=lower, upper=upper)
+            assert bool(res.accepted[i]) == acc_ref
+            if c_ref is None:  # U excludes the whole feasible interval
+                assert res.u_con[i] == (upper if h[i] > 0 else lower)
+            else:
+                assert res.u_con[i] == pytest.approx(c_ref, abs=abs(h[i] - r[i]) / 4000 + 1e-12)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from we_filter.bag_io import (
@@ -279,3 +281,14 @@ def test_float64_gripper_topics_are_filtered(tmp_path):
     ref = make_filter("mda", dof=1)
     expected = [ref.step([0.03], [0.02]).u_con[0], ref.step([-0.01], [0.02]).u_con[0], 0.0]
     assert grip == expected
+
+
+def test_replay_accepts_the_packaged_parameter_file(tmp_path):
+    config = Path(__file__).resolve().parents[1] / "config" / "we_filter.yaml"
+    make_bag(tmp_path / "in")
+    opts = parse_args(
+        [str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args", "--params-file", str(config),
+         "-p", "mode:=passthrough"]
+    )  # fmt: skip
+    assert opts.parameters["max_linear"] == 0.5
+    assert replay(opts).written["/teleop/filtered_twist"] == 11

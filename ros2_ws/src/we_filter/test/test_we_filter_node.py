@@ -62,6 +62,7 @@ class Rig:
     pubs: dict
     spin_until: object
     sim_clock: object
+    now: float = T0  # s, the simulated time last set
     twists: list = field(default_factory=list)
     grippers: list = field(default_factory=list)
     debug: list = field(default_factory=list)
@@ -71,12 +72,16 @@ class Rig:
         self.pubs[topic].publish(msg)
 
     def human(self, vec=H, at: float | None = None, frame: str = FRAME) -> None:
-        t = self.sim_clock.now_ns / 1e9 if at is None else at
+        t = self.now if at is None else at
         self.send("human_twist", twist_stamped(t, vec, frame))
 
     def robot(self, vec=R, at: float | None = None, frame: str = FRAME) -> None:
-        t = self.sim_clock.now_ns / 1e9 if at is None else at
+        t = self.now if at is None else at
         self.send("robot_twist", twist_stamped(t, vec, frame))
+
+    def advance(self, seconds: float) -> None:
+        self.now += seconds
+        assert self.sim_clock.set(self.now)
 
     def wait_twists(self, n: int) -> list[list[float]]:
         assert self.spin_until(lambda: len(self.twists) >= n), f"{len(self.twists)} of {n} twists"
@@ -186,7 +191,7 @@ def test_stale_robot_twist_publishes_zero(rig):
     r = rig(mode="passthrough", robot_timeout_s=0.1, human_timeout_s=1.0)
     r.robot()
     r.settle()
-    r.sim_clock.advance(0.15)
+    r.advance(0.15)
     r.human()
     (got,) = r.wait_twists(1)
     assert got == [0.0] * 6
@@ -198,11 +203,11 @@ def test_deadman_publishes_one_zero_then_holds(rig):
     r.settle()
     r.human()
     r.wait_twists(1)
-    r.sim_clock.advance(0.25)
+    r.advance(0.25)
     got = r.wait_twists(2)
     assert got[1] == [0.0] * 6
     for _ in range(5):
-        r.sim_clock.advance(0.1)
+        r.advance(0.1)
     r.settle()
     assert len(r.twists) == 2
 
@@ -282,7 +287,7 @@ def test_changing_the_mode_resets_the_filter_state(rig):
     r.wait_twists(1)
     assert r.node.set_parameters([Parameter("mode", value="mda")])[0].successful
     assert r.node.set_parameters([Parameter("mode", value="we")])[0].successful
-    r.sim_clock.advance(0.01)
+    r.advance(0.01)
     r.robot()
     r.settle()
     r.human(vec=[3 * v for v in H])
@@ -302,7 +307,7 @@ def test_reset_service_resets_the_filter_state(rig, make_node):
     future = client.call_async(Trigger.Request())
     assert r.spin_until(future.done)
     assert future.result().success
-    r.sim_clock.advance(0.01)
+    r.advance(0.01)
     r.robot()
     r.settle()
     r.human(vec=[3 * v for v in H])
@@ -343,7 +348,7 @@ def test_diagnostics_are_published_every_second(rig):
     r.human()
     r.wait_twists(1)
     before = len(r.diagnostics)
-    r.sim_clock.advance(1.0)
+    r.advance(1.0)
     assert r.spin_until(lambda: len(r.diagnostics) > before)
     (status,) = r.diagnostics[-1].status
     values = {kv.key: kv.value for kv in status.values}

@@ -210,7 +210,7 @@ def _per_dof(name: str, value: object, dof: int) -> FloatArray:
         )
     if np.isnan(arr).any():
         raise WEFilterError(f"{name} must not contain NaN, got {value!r}")
-    arr += 0.0  # -0.0 -> +0.0 (see _StatefulFilter._den)
+    arr += 0.0  # -0.0 -> +0.0, so that copysign in Eq. 2 sees +0 (see _StatefulFilter._array)
     arr.setflags(write=False)
     return arr
 
