@@ -1,5 +1,8 @@
 """Launch files, parameter files and the compose file name only things that exist.
 
+Whether each node accepts the values of its parameter file is checked in test_node_parameters.py,
+against the node's own declarations.
+
 `launch` and `launch_ros` are not installable here, so launch files are read with `ast`, never
 imported (the launch_testing tests in tests/ros run them for real in the ROS 2 image).
 """
@@ -169,54 +172,6 @@ def test_every_parameter_file_applies_to_its_node_in_the_teleop_namespace(worksp
                 problems.append(
                     f"{path.name}: key {key!r} does not match /{NAMESPACE}/{node}; use '/**/{node}'"
                 )
-    assert not problems, "\n".join(problems)
-
-
-def _flatten(parameters: dict, prefix: str = "") -> dict[str, object]:
-    flat = {}
-    for key, value in parameters.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            flat.update(_flatten(value, f"{name}."))
-        else:
-            flat[name] = value
-    return flat
-
-
-def declared_parameter_names(package) -> set[str]:
-    """Parameter names a package's node declares, read from its sources with `ast`.
-
-    A name counts when it is the literal first argument of `declare_parameter(...)`, of a
-    `ParameterSpec(...)`-like table entry (a call whose name ends in "Spec"), or the literal first
-    element of a tuple given to `declare_parameters(...)`.
-    """
-    names = {"use_sim_time"}  # every rclpy node declares it
-    for path in package.module_files:
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
-            func = call.func
-            called = func.id if isinstance(func, ast.Name) else getattr(func, "attr", "")
-            first = call.args[0] if call.args else None
-            if called == "declare_parameter" or called.endswith("Spec"):
-                if isinstance(first, ast.Constant) and isinstance(first.value, str):
-                    names.add(first.value)
-            elif called == "declare_parameters" and len(call.args) > 1:
-                for element in ast.walk(call.args[1]):
-                    if isinstance(element, ast.Tuple) and element.elts:
-                        head = element.elts[0]
-                        if isinstance(head, ast.Constant) and isinstance(head.value, str):
-                            names.add(head.value)
-    return names
-
-
-def test_every_parameter_in_a_parameter_file_is_declared_by_the_node(workspace):
-    problems = []
-    for package, path in _config_files(workspace):
-        declared = declared_parameter_names(package)
-        for section in yaml.safe_load(path.read_text(encoding="utf-8")).values():
-            for name in _flatten(section["ros__parameters"]):
-                if name not in declared:
-                    problems.append(f"{path.name}: {name!r} is not declared by {package.name}")
     assert not problems, "\n".join(problems)
 
 

@@ -3,14 +3,15 @@
 The nodes are built as the node tests build them (`make_node`, from tests/support): through the
 in-memory rclpy double here, through real rclpy in the ROS 2 image. Their declared parameters,
 defaults, ranges and descriptions are read back through the public rclpy API, so the table in
-docs/ros.md is checked against the code itself. When a node's parameters change, the failure
-message of `test_docs_table_documents_every_parameter_of_every_node` prints the new table.
+docs/ros.md is checked against the code itself. When a node's parameters change, rewrite them with
+`WE_FILTER_UPDATE_DOCS=1 .venv/bin/python -m pytest tests/test_node_parameters.py`.
 """
 
 from __future__ import annotations
 
 import importlib
 import inspect
+import os
 from pathlib import Path
 
 import pytest
@@ -22,13 +23,23 @@ PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
 NAMESPACE = "/teleop"
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "ros.md"
-TABLE_BEGIN = (
-    "<!-- parameter tables: generated from the nodes, checked by tests/test_node_parameters.py -->"
-)
+TABLE_BEGIN = "<!-- parameter tables: from the nodes, checked by tests/test_node_parameters.py -->"
 TABLE_END = "<!-- end of parameter tables -->"
+UPDATE_DOCS = "WE_FILTER_UPDATE_DOCS"  # =1: rewrite the tables in docs/ros.md from the nodes
 # Declared by rclpy itself on every node; documented once in the text.
 RCLPY_PARAMETERS = {"use_sim_time", "start_type_description_service"}
-TYPE_NAMES = {bool: "bool", int: "integer", float: "double", str: "string"}
+# rcl_interfaces/msg/ParameterType values
+TYPE_NAMES = {
+    1: "bool",
+    2: "integer",
+    3: "double",
+    4: "string",
+    5: "byte array",
+    6: "bool array",
+    7: "integer array",
+    8: "double array",
+    9: "string array",
+}
 
 
 def _node_class(package: str) -> type:
@@ -61,13 +72,18 @@ def _config(package: str) -> dict[str, object]:
     return flat
 
 
+def _plain(value: object) -> object:
+    """A parameter value as YAML gives it (rclpy may hold arrays as array.array)."""
+    return value if isinstance(value, str | bool | int | float) else list(value)
+
+
 def _text(value: object) -> str:
     if isinstance(value, str):
         return f'`"{value}"`'
     if isinstance(value, bool):
         return f"`{str(value).lower()}`"
-    if isinstance(value, list | tuple):
-        return "`[" + ", ".join(str(v) for v in value) + "]`"
+    if isinstance(value, list):
+        return "`[" + ", ".join(_text(v).strip("`") for v in value) + "]`"
     return f"`{value}`"
 
 
@@ -86,7 +102,7 @@ def _range(descriptor) -> str:
 
 def _table(package: str, node: Node) -> str:
     parameters = {
-        name: p.value
+        name: _plain(p.value)
         for name, p in node.get_parameters_by_prefix("").items()
         if name not in RCLPY_PARAMETERS and not name.startswith("qos_overrides.")
     }
@@ -101,7 +117,7 @@ def _table(package: str, node: Node) -> str:
     ]
     for name in names:
         value = parameters[name]
-        kind = TYPE_NAMES.get(type(value), f"{type(value).__name__} array")
+        kind = TYPE_NAMES[descriptors[name].type]
         configured = _text(config[name]) if name in config and config[name] != value else ""
         description = " ".join(descriptors[name].description.split()).replace("|", "\\|")
         lines.append(
@@ -122,7 +138,7 @@ def test_node_accepts_every_value_of_its_parameter_file(make_node, package):
     node = make_node(_node_class(package), namespace=NAMESPACE, parameter_overrides=overrides)
     for name, value in config.items():
         assert node.has_parameter(name), f"{package}.yaml sets {name!r}, which the node lacks"
-        assert node.get_parameter(name).value == value, name
+        assert _plain(node.get_parameter(name).value) == value, name
 
 
 def test_docs_table_documents_every_parameter_of_every_node(make_node):
@@ -132,7 +148,12 @@ def test_docs_table_documents_every_parameter_of_every_node(make_node):
     )
     expected = f"{TABLE_BEGIN}\n\n{tables}\n\n{TABLE_END}"
     text = DOCS.read_text(encoding="utf-8")
+    if os.environ.get(UPDATE_DOCS) == "1" and expected not in text:
+        begin, end = text.index(TABLE_BEGIN), text.index(TABLE_END) + len(TABLE_END)
+        text = text[:begin] + expected + text[end:]
+        DOCS.write_text(text, encoding="utf-8")
     assert expected in text, (
-        f"docs/ros.md is out of date with the nodes' parameters; replace its section from "
-        f"{TABLE_BEGIN!r} to {TABLE_END!r} with:\n\n{expected}\n"
+        f"docs/ros.md is out of date with the nodes' parameters: rerun with {UPDATE_DOCS}=1 to "
+        f"rewrite its tables, or replace its section from {TABLE_BEGIN!r} to {TABLE_END!r} "
+        f"with:\n\n{expected}\n"
     )

@@ -59,11 +59,7 @@ TEST_SUPPORT_MODULES = {"rclpy_double"}  # tests/support, the development venv o
 BUILD_ONLY_MODULES = {"setuptools"}  # setup.py; colcon's ament_python build brings it
 # Declared on purpose although no import names them, each with the reason.
 DECLARED_WITHOUT_IMPORT = {
-    "we_filter": {
-        "rosbag2_storage_mcap": "replay.launch.py records mcap",
-        "ros2launch": "its launch files are run with `ros2 launch`",
-    },
-    "sim_robot": {"ros2launch": "its launch files are run with `ros2 launch`"},
+    "we_filter": {"rosbag2_storage_mcap": "replay.launch.py records mcap"},
 }
 # tests/ros runs the whole pipeline, so it counts as a test of sim_robot, the package at the top of
 # the dependency graph (sim_robot depends on the three others; a dependency cycle breaks colcon).
@@ -98,8 +94,9 @@ def _keys_for(imports: dict[str, list[Path]], own: str) -> tuple[dict[str, list[
 
 
 def _launch_keys(package) -> set[str]:
-    """Packages a launch file runs: its Nodes' packages, FindPackageShare, `ros2 run|bag|launch`."""
-    keys: set[str] = set()
+    """What launch files need: ros2launch to run them, their Nodes' packages, FindPackageShare,
+    `ros2 run` and `ros2 bag`."""
+    keys: set[str] = {"ros2launch"} if package.launch_files else set()
     for refs in package.launch_references.values():
         keys.update(node.package for node in refs.nodes if node.package)
         keys.update(refs.shared_packages)

@@ -69,42 +69,82 @@ def run(bag, out, args):
     return list(read_bag(out, OUTPUTS))
 
 
+class _Channel:
+    """Reference for one channel: the core filter, the latest robot input, the dead-man."""
+
+    def __init__(self, mode, dof, zero):
+        self.filter = make_filter(mode, dof=dof)
+        self.zero = zero
+        self.robot = self.robot_time = None
+        self.last_human_stamp = self.human_time = None
+        self.active = False
+
+    def deadman(self, outputs, until):
+        """The zero the watchdog sends once the human input is TIMEOUT_NS old (before ``until``)."""
+        if self.active and until - self.human_time >= TIMEOUT_NS:
+            outputs.append((self.human_time + TIMEOUT_NS, self.zero))
+            self.filter.reset()
+            self.active = False
+
+
 def expected_outputs(bag, mode):
-    """What the node must publish: one core filter step per human input with the latest robot
-    input (twist and gripper separately), then the dead-man zero after the last human input."""
-    twist_ref, grip_ref = make_filter(mode, dof=6), make_filter(mode, dof=1)
-    robot_twist = robot_grip = None
+    """What the node must publish, from the core filters stepped on the recorded inputs.
+
+    One filter step per human input with the latest robot input (twist and gripper separately);
+    zero (and a filter reset) when the robot input is TIMEOUT_NS old; a human input that is not
+    finite, in another frame or out of order is skipped; the dead-man zero TIMEOUT_NS after the
+    last human input of a burst.
+    """
+    twist, grip = _Channel(mode, 6, np.zeros(6)), _Channel(mode, 1, 0.0)
     twists, grips, debug = [], [], []
-    last_twist_stamp = last_grip_time = None
     for rec in read_bag(bag, INPUTS):
         t = rec.log_time_ns
+        twist.deadman(twists, t)
+        grip.deadman(grips, t)
         if rec.topic.endswith("robot_twist"):
-            robot_twist = twist_from_twist_stamped(rec.msg).twist
+            plain = twist_from_twist_stamped(rec.msg)
+            twist.robot, twist.robot_time = plain.twist, min(plain.stamp_ns, t)
         elif rec.topic.endswith("robot_gripper"):
-            robot_grip = np.array([rec.msg.data])
+            grip.robot, grip.robot_time = np.array([rec.msg.data]), t
         elif rec.topic.endswith("human_twist"):
             plain = (
-                twist_from_msg(rec.msg, t)
+                twist_from_msg(rec.msg, t, "panda_link0")
                 if rec.msgtype == TWIST
                 else twist_from_twist_stamped(rec.msg)
             )
-            res = twist_ref.step(plain.twist, robot_twist)
+            if (
+                not np.isfinite(plain.twist).all()
+                or plain.frame_id != "panda_link0"
+                or (twist.last_human_stamp is not None and plain.stamp_ns < twist.last_human_stamp)
+            ):
+                continue
+            twist.last_human_stamp, twist.human_time = plain.stamp_ns, min(plain.stamp_ns, t)
+            twist.active = True
+            if t - twist.robot_time >= TIMEOUT_NS:
+                twist.filter.reset()
+                twists.append((t, np.zeros(6)))
+                continue
+            res = twist.filter.step(plain.twist, twist.robot)
             twists.append((t, res.u_con))
             debug.append((t, "vx,vy,vz,wx,wy,wz", res))
-            last_twist_stamp = plain.stamp_ns
         else:
-            res = grip_ref.step([rec.msg.data], robot_grip)
+            grip.last_human_stamp = grip.human_time = t
+            grip.active = True
+            if t - grip.robot_time >= TIMEOUT_NS:
+                grip.filter.reset()
+                grips.append((t, 0.0))
+                continue
+            res = grip.filter.step([rec.msg.data], grip.robot)
             grips.append((t, res.u_con[0]))
             debug.append((t, "g", res))
-            last_grip_time = t
-    twists.append((last_twist_stamp + TIMEOUT_NS, np.zeros(6)))
-    grips.append((last_grip_time + TIMEOUT_NS, 0.0))
+    end = 2**62
+    twist.deadman(twists, end)
+    grip.deadman(grips, end)
     return twists, grips, debug
 
 
 @pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough"])
-@pytest.mark.parametrize("fixture", [*NOMINAL, *[f for f in ACCEPTED if f.name == "plain_twist"]],
-                         ids=lambda f: f.name)  # fmt: skip
+@pytest.mark.parametrize("fixture", ACCEPTED, ids=lambda f: f.name)
 def test_every_output_message_matches_the_core_filter(bags, tmp_path, fixture, mode):
     got = run(bags[fixture.name], tmp_path / "out", ros_params(fixture, mode))
     twists, grips, debug = expected_outputs(bags[fixture.name], mode)

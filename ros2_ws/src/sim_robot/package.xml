@@ -33,6 +33,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-yaml</test_depend>
   <!-- tests/ros (launch_testing in the ROS 2 image) -->
   <test_depend>launch_testing</test_depend>
   <test_depend>ament_index_python</test_depend>

@@ -142,9 +142,13 @@ class PlannerConfig:
         place = np.asarray(self.place_position)
         carry_z = pick[2] + self.lift_height
         return (
-            ("above_pick", pick + [0.0, 0.0, self.approach_height], self.pick_orientation),
+            (
+                "above_pick",
+                pick + np.array([0.0, 0.0, self.approach_height]),
+                self.pick_orientation,
+            ),
             ("pick", pick, self.pick_orientation),
-            ("lift", pick + [0.0, 0.0, self.lift_height], self.pick_orientation),
+            ("lift", pick + np.array([0.0, 0.0, self.lift_height]), self.pick_orientation),
             ("carry", np.array([place[0], place[1], carry_z]), self.place_orientation),
             ("place", place, self.place_orientation),
         )
@@ -153,7 +157,9 @@ class PlannerConfig:
         # The goal must stay reachable for every draw of the noise, hence the worst-case corner.
         slack = self.goal_noise * math.sqrt(3.0)
         x, y, z, w = orientation
-        tool_z = np.array([2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)])
+        tool_z = np.array(
+            [2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)]
+        )
         wrist = position - self.tool_length * tool_z
         distance = float(np.linalg.norm(wrist - np.asarray(self.reach_center)))
         if distance + slack > self.reach_radius:

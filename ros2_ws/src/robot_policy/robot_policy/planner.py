@@ -115,11 +115,11 @@ class Planner:
         place_q = np.asarray(c.place_orientation)
         lift_z = self._pick[2] + c.lift_height
         if phase is Phase.ABOVE_PICK:
-            return self._pick + [0.0, 0.0, c.approach_height], pick_q, c.max_linear_speed
+            return self._pick + np.array([0.0, 0.0, c.approach_height]), pick_q, c.max_linear_speed
         if phase in (Phase.DESCEND, Phase.CLOSE):
             return self._pick.copy(), pick_q, c.max_approach_speed
         if phase is Phase.LIFT:
-            return self._pick + [0.0, 0.0, c.lift_height], pick_q, c.max_approach_speed
+            return self._pick + np.array([0.0, 0.0, c.lift_height]), pick_q, c.max_approach_speed
         if phase is Phase.CARRY:
             return np.array([self._place[0], self._place[1], lift_z]), place_q, c.max_linear_speed
         return self._place.copy(), place_q, c.max_approach_speed

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from robot_policy import GRIPPER_DOWN_XYZW, Phase, Planner, PlannerConfig, PolicyError
+from scipy.spatial.transform import Rotation
 
 DT = 1.0 / 60.0
 OBJECT_WIDTH = 0.02  # m: where the fingers stall while closing on the object
@@ -79,7 +78,9 @@ def test_actions_respect_the_configured_limits():
         assert np.linalg.norm(out.action[3:6]) <= config.max_angular_speed + 1e-12
         assert abs(out.action[6]) <= config.max_gripper_speed + 1e-12
     descending = [o for o in outputs if o.phase in (Phase.DESCEND, Phase.LIFT, Phase.ABOVE_BIN)]
-    assert all(np.linalg.norm(o.action[:3]) <= config.max_approach_speed + 1e-12 for o in descending)
+    assert all(
+        np.linalg.norm(o.action[:3]) <= config.max_approach_speed + 1e-12 for o in descending
+    )
 
 
 def test_done_holds_still_with_the_gripper_open():

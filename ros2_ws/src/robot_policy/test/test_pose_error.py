@@ -7,10 +7,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from scipy.spatial.transform import Rotation
-
 from robot_policy import PolicyError
 from robot_policy.pose_error import as_unit_quaternion, orientation_error, proportional_twist
+from scipy.spatial.transform import Rotation
 
 quaternions = arrays(np.float64, (4,), elements=st.floats(-1.0, 1.0)).filter(
     lambda q: np.linalg.norm(q) > 0.1
@@ -53,7 +52,9 @@ def test_proportional_twist_respects_both_limits(p, goal_p, q, goal_q, k_p, k_R)
 
 
 def test_proportional_twist_is_k_times_the_error_within_the_limits():
-    twist = proportional_twist([0, 0, 0], [0, 0, 0, 1], [0.01, 0, -0.02], [0, 0, 0, 1], 3.0, 3.0, 1, 1)
+    twist = proportional_twist(
+        [0, 0, 0], [0, 0, 0, 1], [0.01, 0, -0.02], [0, 0, 0, 1], 3.0, 3.0, 1, 1
+    )
     np.testing.assert_allclose(twist, [0.03, 0, -0.06, 0, 0, 0])
 
 

@@ -91,7 +91,7 @@ class PandaArm:
         return self._gripper_velocity
 
     def set_command(self, twist: FloatArray, gripper_velocity: float) -> None:
-        """Hold ``twist`` (6,) and ``gripper_velocity``; the next ``resolve`` turns them into qdot."""
+        """Hold ``twist`` (6,) and ``gripper_velocity``; the next ``resolve`` makes them qdot."""
         self._twist = np.array(twist, dtype=float)
         self._gripper_velocity = float(gripper_velocity)
 

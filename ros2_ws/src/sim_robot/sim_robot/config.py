@@ -76,7 +76,9 @@ class SceneLayout:
     release_height: float = 0.30
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "holder_position", _vector("holder_position", self.holder_position, 2))
+        object.__setattr__(
+            self, "holder_position", _vector("holder_position", self.holder_position, 2)
+        )
         object.__setattr__(self, "bin_position", _vector("bin_position", self.bin_position, 2))
         size = _vector("object_size", self.object_size, 3)
         for i, extent in enumerate(size):
@@ -115,7 +117,7 @@ class SceneLayout:
 
     @property
     def pick_position(self) -> tuple[float, float, float]:
-        """Exact grasp point (m, base frame): on the object's axis, ``grasp_depth`` below its top."""
+        """Exact grasp point (m, base frame): on the object axis, ``grasp_depth`` below the top."""
         x, y = self.holder_position
         return (x, y, self.object_height - self.grasp_depth)
 
@@ -132,7 +134,7 @@ class SceneLayout:
 
     @property
     def bin_rim_height(self) -> float:
-        """Height (m) of the bin's rim above the table (the traybox walls reach 0.134 m at scale 1)."""
+        """Height (m) of the bin's rim above the table (the traybox walls: 0.134 m at scale 1)."""
         return 0.134 * self.bin_scale
 
 
@@ -238,7 +240,9 @@ class SimConfig:
             object.__setattr__(self, name, _non_negative(name, getattr(self, name)))
         scale = _positive("joint_speed_scale", self.joint_speed_scale)
         if scale > 1.0:
-            raise SimRobotError(f"joint_speed_scale must be in (0, 1], got {self.joint_speed_scale!r}")
+            raise SimRobotError(
+                f"joint_speed_scale must be in (0, 1], got {self.joint_speed_scale!r}"
+            )
         object.__setattr__(self, "joint_speed_scale", scale)
         ratio = self.physics_hz / self.control_hz
         if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:

@@ -4,8 +4,8 @@ Plain data in (the object's pose and contacts at a simulated time), a frozen ``T
 no simulator here. Definitions, all in the base frame:
 
 - grasped: both fingers touch the object with the gripper open by at least half the object's
-  thinner side (closed fingers pushing it are not a grasp). A grasp lost for less than ``grasp_hold_time`` still
-  counts, so contact flicker is not mistaken for a release.
+  thinner side (closed fingers pushing it are not a grasp). A grasp lost for less than
+  ``grasp_hold_time`` still counts, so contact flicker is not mistaken for a release.
 - lifted (latched): grasped with the object's bottom above the holder's rim.
 - in the bin: the object's centre inside the bin's footprint, below its rim plus half the
   object's length, and no part of the robot touching it.
@@ -13,7 +13,8 @@ no simulator here. Definitions, all in the base frame:
   than ``tilt_threshold`` from upright or out of the holder.
 - dropped (failure): after it was lifted, released outside the bin and come to rest (or off the
   table).
-- success: in the bin and at rest for ``settle_time``. Timeout (failure): ``time_limit`` reached first.
+- success: in the bin and at rest for ``settle_time``.
+- timeout (failure): ``time_limit`` reached first.
 Once succeeded or failed, the status is frozen until ``reset``.
 """
 
@@ -36,7 +37,7 @@ _HOLDER_TOLERANCE = 0.01  # m of slack around the holder's inner walls and rim
 
 
 def tilt_of(orientation_xyzw: npt.ArrayLike) -> float:
-    """Angle (rad) between a body's z axis and the base z axis, for a unit quaternion (x, y, z, w)."""
+    """Angle (rad) between a body's z axis and the base z axis (unit quaternion x, y, z, w)."""
     x, y, _, _ = np.asarray(orientation_xyzw, dtype=float)
     cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # R[2, 2]
     return math.acos(max(-1.0, min(1.0, cos_tilt)))
@@ -196,15 +197,15 @@ class TaskMonitor:
                 reason = "timeout"
         self._status = TaskStatus(
             elapsed=float(t),
-            grasped=grasped,
-            lifted=lifted,
-            in_bin=in_bin,
-            knocked_over=knocked_over,
-            dropped=dropped,
-            success=success,
+            grasped=bool(grasped),
+            lifted=bool(lifted),
+            in_bin=bool(in_bin),
+            knocked_over=bool(knocked_over),
+            dropped=bool(dropped),
+            success=bool(success),
             failed=bool(reason),
             failure_reason=reason,
-            tilt=tilt,
+            tilt=float(tilt),
             completion_time=float(t) if success else None,
         )
         return self._status

@@ -48,7 +48,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("command_timeout", "double", _SIM.command_timeout, "A twist or gripper input "
                   "silent this long (s, simulated) is zeroed.", (0.01, 5.0)),
     ParameterSpec("max_linear_speed", "double", _SIM.max_linear_speed, "Limit (m/s) on the norm "
-                  "of the tool's linear velocity; beyond it commands are scaled down.", (0.01, 2.0)),
+                  "of the tool's linear velocity; beyond it commands are scaled down.",
+                  (0.01, 2.0)),
     ParameterSpec("max_angular_speed", "double", _SIM.max_angular_speed, "Limit (rad/s) on the "
                   "norm of the tool's angular velocity.", (0.01, 6.0)),
     ParameterSpec("max_gripper_speed", "double", _SIM.max_gripper_speed, "Limit (m/s) on the "

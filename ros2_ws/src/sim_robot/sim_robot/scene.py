@@ -65,7 +65,9 @@ class SceneHandles:
 
 def _static_box(client: int, half: tuple[float, ...], centre: tuple[float, ...], rgba) -> int:
     collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
-    visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=client)
+    visual = p.createVisualShape(
+        p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=client
+    )
     return p.createMultiBody(0.0, collision, visual, centre, physicsClientId=client)
 
 

@@ -40,7 +40,9 @@ class SessionConfig:
             raise SimRobotError(f"accepted_frames must be non-empty frame ids, got {frames!r}")
         object.__setattr__(self, "accepted_frames", frames)
         if not (math.isfinite(self.refuse_factor) and self.refuse_factor >= 1.0):
-            raise SimRobotError(f"refuse_factor must be finite and >= 1, got {self.refuse_factor!r}")
+            raise SimRobotError(
+                f"refuse_factor must be finite and >= 1, got {self.refuse_factor!r}"
+            )
         if not (math.isfinite(self.camera_rate) and self.camera_rate >= 0.0):
             raise SimRobotError(f"camera_rate must be finite and >= 0 Hz, got {self.camera_rate!r}")
 
@@ -114,12 +116,17 @@ class SimSession:
             )
         try:
             twist = np.concatenate(
-                [np.asarray(linear, dtype=float).reshape(3), np.asarray(angular, dtype=float).reshape(3)]
+                [
+                    np.asarray(linear, dtype=float).reshape(3),
+                    np.asarray(angular, dtype=float).reshape(3),
+                ]
             )
         except (TypeError, ValueError) as err:
             return CommandVerdict(False, reason=f"twist is not two 3-vectors: {err}")
         if not np.all(np.isfinite(twist)):
-            return CommandVerdict(False, reason=f"twist has a non-finite component: {twist.tolist()}")
+            return CommandVerdict(
+                False, reason=f"twist has a non-finite component: {twist.tolist()}"
+            )
         config = self._sim.config
         factor = self._config.refuse_factor
         linear_norm = float(np.linalg.norm(twist[:3]))
@@ -133,8 +140,8 @@ class SimSession:
         if angular_norm > factor * config.max_angular_speed:
             return CommandVerdict(
                 False,
-                reason=f"angular speed {angular_norm:.3g} rad/s is more than {factor:g} x the limit "
-                f"{config.max_angular_speed:g} rad/s",
+                reason=f"angular speed {angular_norm:.3g} rad/s is more than {factor:g} x the "
+                f"limit {config.max_angular_speed:g} rad/s",
             )
         self._twist = twist
         clamped = linear_norm > config.max_linear_speed or angular_norm > config.max_angular_speed
@@ -160,7 +167,7 @@ class SimSession:
         self._gripper = g
         return CommandVerdict(True, clamped=abs(g) > limit)
 
-    # -- ticking -------------------------------------------------------------------------------------
+    # -- ticking ---------------------------------------------------------------------------------
 
     def tick(self) -> SimTick:
         """Command the arm with the fresh inputs (zero for a silent one) and advance one tick."""

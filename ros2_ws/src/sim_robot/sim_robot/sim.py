@@ -122,7 +122,7 @@ class PandaSim:
         try:
             if self._client >= 0 and p.isConnected(physicsClientId=self._client):
                 p.disconnect(physicsClientId=self._client)
-        except Exception:  # noqa: BLE001 - interpreter shutdown may have torn pybullet down
+        except Exception:
             pass
 
     def _require_open(self) -> None:
@@ -155,7 +155,9 @@ class PandaSim:
             g = float(gripper_velocity)
         except (TypeError, ValueError) as err:
             self._arm.stop()
-            raise SimRobotError(f"command must be numbers, got {twist!r}, {gripper_velocity!r}") from err
+            raise SimRobotError(
+                f"command must be numbers, got {twist!r}, {gripper_velocity!r}"
+            ) from err
         if xi.shape != (6,) or not (np.all(np.isfinite(xi)) and np.isfinite(g)):
             self._arm.stop()
             raise SimRobotError(

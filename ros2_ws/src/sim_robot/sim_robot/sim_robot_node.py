@@ -61,7 +61,9 @@ def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
                 FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
             ]
         else:
-            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+            descriptor.integer_range = [
+                IntegerRange(from_value=int(low), to_value=int(high), step=1)
+            ]
     return descriptor
 
 
@@ -98,10 +100,13 @@ class SimRobotNode(Node):
         self.create_subscription(
             TwistStamped, "filtered_twist", self._on_twist, qos_profile_sensor_data
         )
-        self.create_subscription(Float64, "filtered_gripper", self._on_gripper, qos_profile_sensor_data)
+        self.create_subscription(
+            Float64, "filtered_gripper", self._on_gripper, qos_profile_sensor_data
+        )
         self.get_logger().info(
             f"sim_robot: Panda in PyBullet ({'GUI' if settings.sim.gui else 'DIRECT'}), "
-            f"{settings.sim.control_hz:g} Hz control, real-time factor {settings.real_time_factor:g}"
+            f"{settings.sim.control_hz:g} Hz control, "
+            f"real-time factor {settings.real_time_factor:g}"
         )
 
     # -- inputs ------------------------------------------------------------------------------------

@@ -7,7 +7,6 @@ from collections.abc import Callable, Iterator
 import numpy as np
 import pytest
 from robot_policy.pose_error import orientation_error, proportional_twist
-
 from sim_robot import GRIPPER_DOWN_XYZW, Observation, PandaSim, SimConfig
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from robot_policy import Planner, PlannerConfig
-
 from sim_robot import PandaSim, SceneLayout, SimConfig, SimRobotError
 from sim_robot.autonomous_episode import run_autonomous_episode
 

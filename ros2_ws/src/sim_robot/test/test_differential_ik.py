@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
 from sim_robot import SimRobotError
 from sim_robot.differential_ik import JointLimits, clamp_norm, damped_least_squares, resolve_twist
 

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 from sim_robot.errors import SimRobotError
 from sim_robot.evaluation.operator import (
     PROFILES,
@@ -67,7 +66,9 @@ class PointHand:
         self.t = 0.0
 
     def observe(self) -> OperatorObservation:
-        return OperatorObservation(self.t, self.p.copy(), self.q.copy(), self.opening, self.obj.copy(), BIN)
+        return OperatorObservation(
+            self.t, self.p.copy(), self.q.copy(), self.opening, self.obj.copy(), BIN
+        )
 
     def apply(self, u: np.ndarray) -> None:
         held = self.opening < 0.03 and np.linalg.norm(self.obj + [0, 0, 0.06] - self.p) < 0.03

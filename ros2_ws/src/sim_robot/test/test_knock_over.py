@@ -16,7 +16,7 @@ def _sweep(sim, drive_to, speed: float, gripper_velocity: float):
     sim.reset(0)
     x, y, z = sim.config.layout.pick_position
     start = np.array([x - SWEEP / 2.0, y, z])
-    drive_to(sim, start + [0.0, 0.0, 0.12], gripper_velocity)
+    drive_to(sim, start + np.array([0.0, 0.0, 0.12]), gripper_velocity)
     drive_to(sim, start, gripper_velocity)
     for _ in range(round(SWEEP / speed * sim.config.control_hz)):
         sim.command([speed, 0.0, 0.0, 0.0, 0.0, 0.0], gripper_velocity)

@@ -10,7 +10,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
-
 from sim_robot import SceneLayout, SimRobotError
 from sim_robot.monitor import ObjectState, TaskMonitor, tilt_of
 
@@ -58,19 +57,19 @@ def test_tilted_ungrasped_object_is_knocked_over():
 
 
 def test_object_pushed_out_of_the_holder_is_knocked_over():
-    status = _monitor().update(0.5, _state(IN_HOLDER + [0.05, 0.0, 0.0]))
+    status = _monitor().update(0.5, _state(IN_HOLDER + np.array([0.05, 0.0, 0.0])))
     assert status.knocked_over
 
 
 def test_closed_fingers_pushing_the_object_are_not_a_grasp():
-    pushed = _state(IN_HOLDER + [0.05, 0.0, 0.0], fingers=(True, True), opening=0.0)
+    pushed = _state(IN_HOLDER + np.array([0.05, 0.0, 0.0]), fingers=(True, True), opening=0.0)
     status = _monitor().update(0.5, pushed)
     assert not status.grasped
     assert status.knocked_over
 
 
 def test_grasped_object_leaving_the_holder_is_lifted_not_knocked_over():
-    status = _monitor().update(0.5, _grasped(IN_HOLDER + [0.0, 0.0, 0.15]))
+    status = _monitor().update(0.5, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
     assert status.grasped
     assert status.lifted
     assert not status.failed
@@ -78,14 +77,14 @@ def test_grasped_object_leaving_the_holder_is_lifted_not_knocked_over():
 
 def test_brief_contact_loss_during_the_lift_is_not_a_release():
     monitor = _monitor()
-    monitor.update(1.0, _grasped(IN_HOLDER + [0.0, 0.0, 0.01]))
-    status = monitor.update(1.1, _state(IN_HOLDER + [0.0, 0.0, 0.05], speed=0.1))
+    monitor.update(1.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.01])))
+    status = monitor.update(1.1, _state(IN_HOLDER + np.array([0.0, 0.0, 0.05]), speed=0.1))
     assert not status.failed
 
 
 def test_released_in_the_bin_succeeds_after_settling():
     monitor = _monitor()
-    monitor.update(2.0, _grasped(IN_HOLDER + [0.0, 0.0, 0.15]))
+    monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
     assert not monitor.update(3.0, _state(IN_BIN, LYING)).success  # at rest, not yet settled
     status = monitor.update(3.3, _state(IN_BIN, LYING))
     assert status.success
@@ -102,7 +101,7 @@ def test_object_moving_in_the_bin_has_not_succeeded_yet():
 
 def test_lifted_object_dropped_on_the_table_has_dropped():
     monitor = _monitor()
-    monitor.update(2.0, _grasped(IN_HOLDER + [0.0, 0.0, 0.15]))
+    monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
     status = monitor.update(3.0, _state([0.4, 0.0, 0.01], LYING))
     assert status.dropped
     assert status.failure_reason == "dropped"
@@ -110,7 +109,7 @@ def test_lifted_object_dropped_on_the_table_has_dropped():
 
 def test_lifted_object_still_falling_outside_the_bin_has_not_failed_yet():
     monitor = _monitor()
-    monitor.update(2.0, _grasped(IN_HOLDER + [0.0, 0.0, 0.15]))
+    monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
     assert not monitor.update(3.0, _state([0.4, 0.0, 0.2], speed=1.0)).failed
 
 
@@ -124,7 +123,7 @@ def test_episode_times_out_at_the_limit():
 
 def test_status_is_frozen_once_done_until_reset():
     monitor = _monitor()
-    monitor.update(1.0, _state(IN_HOLDER + [0.1, 0.0, 0.0]))
+    monitor.update(1.0, _state(IN_HOLDER + np.array([0.1, 0.0, 0.0])))
     frozen = monitor.update(2.0, _state(IN_HOLDER))
     assert frozen.knocked_over
     assert frozen.elapsed == 1.0
@@ -157,3 +156,11 @@ def test_monitor_refuses_non_positive_or_non_finite_settings(name, value):
 def test_monitor_refuses_a_misshapen_pose():
     with pytest.raises(SimRobotError, match="position"):
         _monitor().update(0.0, _state([0.0, 0.0]))
+
+
+def test_status_fields_are_plain_python_types_whatever_the_input():
+    monitor = _monitor()
+    monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
+    status = monitor.update(2.1, _state(IN_BIN, LYING))
+    for name, value in status.to_dict().items():
+        assert type(value) in (bool, float, str, type(None)), name

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
-
 from sim_robot import BASE_FRAME, PandaSim, SimConfig, SimRobotError
 from sim_robot.session import SessionConfig, SimSession
 
@@ -107,7 +108,7 @@ def test_clock_is_monotonic_across_a_reset(session):
     assert "episode 1" in message
     assert session.sim.seed == session.sim.config.seed + 1
     stamps += [session.tick().stamp_ns for _ in range(5)]
-    assert all(later > earlier for earlier, later in zip(stamps, stamps[1:], strict=False))
+    assert all(later > earlier for earlier, later in itertools.pairwise(stamps))
     assert session.sim.sim_time == pytest.approx(5 / 60)
 
 

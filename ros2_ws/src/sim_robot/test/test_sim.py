@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-
 from sim_robot import CameraConfig, PandaSim, SimConfig, SimRobotError
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from sim_robot import CameraConfig, SceneLayout, SimConfig, SimRobotError
 
 

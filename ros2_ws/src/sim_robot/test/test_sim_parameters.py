@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from sim_robot import SimRobotError
 from sim_robot.parameters import PARAMETERS, settings_from_parameters
 

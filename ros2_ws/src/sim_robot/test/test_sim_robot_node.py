@@ -10,11 +10,10 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Float64, String
-from std_srvs.srv import Trigger
-
 from sim_robot import SimRobotError
 from sim_robot.sim_robot_node import SimRobotNode
+from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
 
 FAST = [Parameter("real_time_factor", value=100.0)]
 

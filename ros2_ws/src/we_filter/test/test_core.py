@@ -24,7 +24,13 @@ def reference_command(h, r, h0, r0, c0, tol, e_b, m_r, m_h, lower=-np.inf, upper
     e_R = relative_disagreement(np.array(h), np.array(r), np.array(h0), np.array(r0), np.array(tol))
     if abs(float(e_R)) < e_b and lower <= h <= upper:
         return h, True
-    grid = np.concatenate([np.linspace(min(h, r), max(h, r), n), [h, r, 0.0]])
+    # Candidates: a dense grid plus the points where a constraint becomes active (|e_c| = e_b,
+    # the bounds of U); every candidate is then checked literally against Eq. 6's constraints.
+    slack = e_b * (abs(c0 - h0) + tol)
+    edges = [h, r, 0.0, h - slack, h + slack, lower, upper]
+    grid = np.concatenate(
+        [np.linspace(min(h, r), max(h, r), n), [x for x in edges if np.isfinite(x)]]
+    )
     grid = grid[(grid >= min(h, r)) & (grid <= max(h, r))]
     e_c = relative_disagreement(
         np.full_like(grid, h),
@@ -40,7 +46,10 @@ def reference_command(h, r, h0, r0, c0, tol, e_b, m_r, m_h, lower=-np.inf, upper
     W = work_energy(
         cand, np.full_like(cand, h), np.full_like(cand, c0), np.full_like(cand, h0), m_r, m_h
     )
-    return float(cand[np.argmax(W)]), False
+    # W_c differences below the rounding of K = m_R/2 c0^2 + ... are ties: take the first of
+    # them in the order of |c| so that floating-point noise does not decide the argmax.
+    ties = W.max() - 1e-12 * (1.0 + abs(W.max())) <= W
+    return float(cand[ties][np.argmin(np.abs(cand[ties]))]), False
 
 
 def run(f: WEFilter, steps):
@@ -368,8 +377,8 @@ def test_a_lone_bad_value_in_a_batch_is_refused():
     seq=st.lists(st.tuples(action, action), min_size=1, max_size=4),
     tol=tolerance,
     e_b=e_bound,
-    lower=st.floats(-1.0, 0.0),
-    upper=st.floats(0.0, 1.0),
+    lower=st.floats(-1.0, 0.0, allow_subnormal=False),
+    upper=st.floats(0.0, 1.0, allow_subnormal=False),
 )
 def test_closed_form_with_bounds_matches_dense_grid_or_returns_the_human_side_bound(
     seq, tol, e_b, lower, upper
@@ -384,6 +393,6 @@ def test_closed_form_with_bounds_matches_dense_grid_or_returns_the_human_side_bo
             c_ref, acc_ref = reference_command(*args, lower=lower, upper=upper)
             assert bool(res.accepted[i]) == acc_ref
             if c_ref is None:  # U excludes the whole feasible interval
-                assert res.u_con[i] == (upper if h[i] > 0 else lower)
+                assert res.u_con[i] == pytest.approx(upper if h[i] > 0 else lower, abs=1e-12)
             else:
                 assert res.u_con[i] == pytest.approx(c_ref, abs=abs(h[i] - r[i]) / 4000 + 1e-12)

@@ -58,6 +58,10 @@ def test_mean_cosine_distance_averages_steps():
     ) == pytest.approx(0.5)
 
 
+def test_mean_cosine_distance_of_an_empty_trial_is_nan():
+    assert math.isnan(mean_cosine_distance(np.zeros((0, 3)), np.zeros((0, 3))))
+
+
 def test_cosine_distance_shape_mismatch_raises():
     with pytest.raises(WEFilterError, match="differ"):
         cosine_distance(np.zeros((3, 2)), np.zeros((3, 3)))

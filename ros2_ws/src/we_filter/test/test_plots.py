@@ -73,6 +73,8 @@ def test_save_png_reports_an_unwritable_path(tmp_path):
         (lambda: plot_commands(t, h, c[:, :2]), "DOF"),
         (lambda: plot_commands(t, h, c, labels=["a"]), "labels"),
         (lambda: plot_effort_restitution(t, h, h[:, :2]), "differ"),
+        (lambda: plot_commands(t, h, {"we": c}, accepted={"mda": np.ones((T, 3))}), "no such mode"),
+        (lambda: plot_commands(t, h, c, accepted=np.ones((T, 2))), "accepted"),
     ],
 )
 def test_bad_plot_inputs_raise(call, match):

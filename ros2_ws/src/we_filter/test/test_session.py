@@ -68,6 +68,21 @@ def test_each_human_twist_is_one_core_filter_step_with_the_latest_robot_twist(mo
         np.testing.assert_array_equal(out.debug.effort, expected.effort)
 
 
+def test_mig_runs_in_code_with_the_task_cost_gradient_forwarded():
+    s = FilterSession(SessionConfig(mode="mig", max_linear=10.0, max_angular=20.0))
+    s.on_robot_twist(tw(T0, R), T0)
+    grad = -H  # a cost that the human's action decreases
+    out = s.on_human_twist(tw(T0 + MS), T0 + MS, grad=grad)
+    expected = make_filter("mig", dof=6).step(H, R, grad=grad)
+    np.testing.assert_array_equal(out.twist.twist, expected.u_con)
+    np.testing.assert_array_equal(out.debug.accepted, expected.accepted)
+
+
+def test_mig_is_not_a_node_parameter_value():
+    with pytest.raises(WEFilterError, match="'mode' = 'mig' is not one of"):
+        SessionConfig().with_changes({"mode": "mig"})
+
+
 def test_we_mode_passes_masses_bound_and_tolerance_to_the_core_filter():
     params = {"m_r": 2.0, "m_h": 0.3, "e_bound": 0.5, "tolerance": 0.05}
     s = primed(**params)
@@ -259,6 +274,25 @@ def test_gripper_deadman_is_independent_of_the_twist():
     assert out.gripper == StampedScalar(T0 + 250 * MS, 0.0)
 
 
+def test_clock_jumping_back_stops_the_arm_and_restarts_on_the_new_timeline():
+    s = primed(mode="passthrough")
+    s.on_human_twist(tw(T0 + MS), T0 + MS)
+    t1 = 5 * S  # e.g. ros2 bag play --loop restarted the recording's clock
+    stop = s.on_robot_twist(tw(t1, R), t1)
+    np.testing.assert_array_equal(stop.twist.twist, np.zeros(6))
+    assert s.counters["clock_jumps"] == 1
+    assert s.on_robot_twist(tw(t1 + MS, R), t1 + MS) == SessionOutput()
+    out = s.on_human_twist(tw(t1 + 2 * MS), t1 + 2 * MS)
+    np.testing.assert_array_equal(out.twist.twist, H)  # not dropped as out of order
+
+
+def test_clock_jumping_back_while_holding_publishes_nothing():
+    s = primed()
+    out = s.tick(T0 - S)
+    assert out.twist is None
+    assert s.counters["clock_jumps"] == 1
+
+
 # ---------------------------------------------------------------- frames
 
 
@@ -433,12 +467,28 @@ def test_reset_returns_the_previous_step_state_to_zero():
     np.testing.assert_array_equal(out.twist.twist, make_filter("we", dof=6).step(H * 3, R).u_con)
 
 
+def test_reset_while_moving_keeps_the_deadman_armed():
+    s = primed(mode="passthrough", frame_id="", robot_timeout_s=5.0)
+    s.on_human_twist(tw(T0 + MS), T0 + MS)
+    s.reset()
+    stop = s.tick(T0 + S)
+    np.testing.assert_array_equal(stop.twist.twist, np.zeros(6))
+    assert stop.twist.frame_id == FRAME  # the frame of the command it stops
+
+
+def test_mode_change_while_moving_keeps_the_deadman_armed():
+    s = primed(mode="passthrough", robot_timeout_s=5.0)
+    s.on_human_twist(tw(T0 + MS), T0 + MS)
+    s.reconfigure(s.config.with_changes({"mode": "we"}))
+    assert s.tick(T0 + S).twist is not None
+
+
 def test_filter_error_publishes_zero_and_is_counted(monkeypatch):
     class Failing:
         def __init__(self, dof):
             self.dof = dof
 
-        def step(self, u_h, u_r):
+        def step(self, u_h, u_r, grad=None):
             raise WEFilterError("u_h rejected")
 
         def reset(self):

@@ -188,7 +188,7 @@ def _print_rows(rows: Sequence[DemoRow]) -> None:
     for row in rows:
         print(
             f"{row.scenario:<22} {row.mode:<12} "
-            f"{row.acceptance_ratio:>18.3f} {row.cosine_distance:>20.3f}"
+            f"{row.acceptance_ratio:>18.3f} {row.cosine_distance:>20.4f}"
         )
 
 

@@ -110,8 +110,12 @@ def cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> FloatArray:
 
 
 def mean_cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> float:
-    """Eq. 7 over a trial: the mean of the per-step cosine distances (zero vectors as above)."""
-    return float(cosine_distance(u_h, u_con).mean())
+    """Eq. 7 over a trial: the mean of the per-step cosine distances (zero vectors as above).
+
+    NaN for a trial without steps.
+    """
+    d = cosine_distance(u_h, u_con)
+    return float(d.mean()) if len(d) else math.nan
 
 
 def acceptance_ratio(

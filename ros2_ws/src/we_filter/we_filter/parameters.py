@@ -17,17 +17,22 @@ from typing import Any
 
 from we_filter.core import DEFAULT_TOLERANCE
 from we_filter.errors import WEFilterError
+from we_filter.factory import MODES
 
 __all__ = [
     "NODE_MODES",
     "OUTPUT_STAMPS",
     "PARAMETERS",
+    "SESSION_MODES",
     "ParameterSpec",
     "SessionConfig",
     "check_parameter",
 ]
 
 NODE_MODES = ("we", "mda", "ocip_robot", "passthrough")
+# SessionConfig(...) built in code also takes "mig", which needs the task-cost gradient per step
+# (FilterSession.on_human_twist(..., grad=...)); the node and the replay have no source for it.
+SESSION_MODES = MODES
 OUTPUT_STAMPS = ("now", "human")
 
 # rclpy compares floating-point range endpoints with this relative tolerance.
@@ -200,7 +205,12 @@ def check_parameter(name: str, value: Any) -> Any:
 
 @dataclass(frozen=True, slots=True)
 class SessionConfig:
-    """The node's parameter values, checked against :data:`PARAMETERS` on construction."""
+    """The node's parameter values, checked against :data:`PARAMETERS` on construction.
+
+    Built directly, ``mode`` may be any of :data:`SESSION_MODES` (``we_filter.factory.MODES``);
+    :meth:`from_parameters` and :meth:`with_changes`, which the node and the replay use, accept
+    only :data:`NODE_MODES`.
+    """
 
     mode: str = _SPECS["mode"].default
     m_r: float = _SPECS["m_r"].default
@@ -219,6 +229,8 @@ class SessionConfig:
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            if f.name == "mode" and self.mode in SESSION_MODES:
+                continue  # the library may run every filter; the node's check is stricter
             check_parameter(f.name, getattr(self, f.name))
 
     @classmethod

@@ -87,7 +87,14 @@ def plot_commands(
     accs: dict[str, np.ndarray] = {}
     if accepted is not None:
         raw = dict(accepted) if isinstance(accepted, Mapping) else {next(iter(cons)): accepted}
-        accs = {k: np.asarray(v, dtype=bool).reshape(len(time), -1) for k, v in raw.items()}
+        for k, v in raw.items():
+            acc = np.asarray(v, dtype=bool)
+            if k not in cons or acc.shape != cons[k].shape:
+                raise WEFilterError(
+                    f"accepted[{k}] must match a command of shape "
+                    f"{cons[k].shape if k in cons else '(no such mode)'}, got {acc.shape}"
+                )
+            accs[k] = acc
     r = None if u_r is None else _series("u_r", u_r, len(time))
     dof = h.shape[1]
     for k, c in cons.items():

@@ -56,7 +56,15 @@ from we_filter.stamped import (
     twist_from_twist_stamped,
 )
 
-__all__ = ["DEFAULT_NAMESPACE", "NODE_NAME", "ReplayOptions", "main", "parse_args", "replay"]
+__all__ = [
+    "DEFAULT_NAMESPACE",
+    "NODE_NAME",
+    "ReplayOptions",
+    "ReplayResult",
+    "main",
+    "parse_args",
+    "replay",
+]
 
 NODE_NAME = "we_filter"
 DEFAULT_NAMESPACE = "/teleop"

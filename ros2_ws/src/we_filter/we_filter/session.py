@@ -23,12 +23,17 @@ Safety rules, per channel:
   it is refused. A twist whose frame differs from the expected one (the parameter, or the first
   frame seen when the parameter is empty) is refused (``frame_refused``) with an error event
   throttled to one per second per kind.
+* **Clock.** When the clock jumps back (a looping ``ros2 bag play --clock``, a simulator reset),
+  every active channel sends one zero and all stored inputs and stamps are forgotten
+  (``clock_jumps``); the message that revealed the jump is dropped.
 * **Limits.** The output linear and angular velocities are scaled down to the norms
   ``max_linear`` and ``max_angular`` (direction kept), the gripper to ``|g| <= max_gripper``
   (``clamped``). A non-finite filter output is never published: zero is (``filter_errors``).
 
 Whenever a channel publishes a zero it also resets that channel's filter: the command the arm
 really received is zero, and the previous-step state the impact model uses must match it.
+:meth:`FilterSession.reset` and a change of filter parameters reset the filters but keep the
+dead-man armed: the arm may still be moving on the last command sent.
 Nothing here raises on bad input; problems come back as :class:`LogEvent` values and counters.
 """
 
@@ -81,6 +86,7 @@ COUNTERS = (
     "frame_refused",
     "clamped",
     "filter_errors",
+    "clock_jumps",
 )
 
 
@@ -222,10 +228,7 @@ class _Channel:
         self.last_robot_stamp: int | None = None
         self.robot: npt.NDArray[np.float64] | None = None
         self.robot_time: int | None = None
-
-    def reset(self) -> None:
-        self.filter.reset()
-        self.holding = True
+        self.frame = ""  # frame of the last command sent, for the dead-man's zero
 
     def stop(self) -> None:
         """The arm gets a zero on this channel: hold, and restart the filter from zero."""
@@ -254,6 +257,7 @@ class FilterSession:
         self._window: deque[npt.NDArray[np.bool_]] = deque(maxlen=config.diagnostics_window)
         self._gripper_window: deque[bool] = deque(maxlen=config.diagnostics_window)
         self._robot_stale_now = False
+        self._last_now: int | None = None
         self._set_timeouts(config)
 
     def _set_timeouts(self, config: SessionConfig) -> None:
@@ -312,13 +316,14 @@ class FilterSession:
         self._config = config
 
     def reset(self) -> None:
-        """Previous-step state back to zero, both channels hold until the next human input, the
-        first-seen frame is forgotten and the acceptance window emptied. Counters are kept."""
+        """Previous-step state back to zero, the first-seen frame forgotten and the acceptance
+        window emptied. Counters and the dead-man (armed while a command is out) are kept."""
         self._reset_state()
 
     def _reset_state(self) -> None:
-        self._twist.reset()
-        self._gripper.reset()
+        # The dead-man stays armed: the arm may still be moving on the last command.
+        self._twist.filter.reset()
+        self._gripper.filter.reset()
         self._latched_frame = ""
         self._window.clear()
         self._gripper_window.clear()
@@ -326,29 +331,47 @@ class FilterSession:
 
     # ------------------------------------------------------------------ inputs
 
-    def on_human_twist(self, msg: StampedTwist, now_ns: int) -> SessionOutput:
-        """A human twist: one filter step with the latest robot twist."""
+    def on_human_twist(
+        self, msg: StampedTwist, now_ns: int, *, grad: FloatArray | None = None
+    ) -> SessionOutput:
+        """A human twist: one filter step with the latest robot twist.
+
+        ``grad`` (``(6,)``) is the task-cost gradient for mode ``mig``; other modes ignore it.
+        """
+        if (jump := self._clock_jump(now_ns)) is not None:
+            return jump
         frame, events = self._check_twist(msg, now_ns, "human")
         if frame is None:
             return SessionOutput(events=events)
-        return self._human_step(self._twist, msg.twist, msg.stamp_ns, now_ns, frame)
+        return self._human_step(self._twist, msg.twist, msg.stamp_ns, now_ns, frame, grad)
 
     def on_robot_twist(self, msg: StampedTwist, now_ns: int) -> SessionOutput:
         """A robot (planner) twist: stored as the latest, used by the next human step."""
+        if (jump := self._clock_jump(now_ns)) is not None:
+            return jump
         frame, events = self._check_twist(msg, now_ns, "robot")
         if frame is None:
             return SessionOutput(events=events)
         return self._robot_input(self._twist, msg.twist, msg.stamp_ns, now_ns, frame)
 
-    def on_human_gripper(self, msg: StampedScalar, now_ns: int) -> SessionOutput:
-        """A human gripper velocity: one gripper filter step with the latest robot gripper."""
+    def on_human_gripper(
+        self, msg: StampedScalar, now_ns: int, *, grad: FloatArray | None = None
+    ) -> SessionOutput:
+        """A human gripper velocity: one gripper filter step with the latest robot gripper.
+
+        ``grad`` (``(1,)``) is the task-cost gradient for mode ``mig``; other modes ignore it.
+        """
+        if (jump := self._clock_jump(now_ns)) is not None:
+            return jump
         value = np.array([msg.value], dtype=np.float64)
         if not np.isfinite(value).all():
             return self._dropped("dropped_nonfinite", now_ns, "human gripper", msg.value)
-        return self._human_step(self._gripper, value, msg.stamp_ns, now_ns, "")
+        return self._human_step(self._gripper, value, msg.stamp_ns, now_ns, "", grad)
 
     def on_robot_gripper(self, msg: StampedScalar, now_ns: int) -> SessionOutput:
         """A robot gripper velocity: stored as the latest."""
+        if (jump := self._clock_jump(now_ns)) is not None:
+            return jump
         value = np.array([msg.value], dtype=np.float64)
         if not np.isfinite(value).all():
             return self._dropped("dropped_nonfinite", now_ns, "robot gripper", msg.value)
@@ -356,6 +379,8 @@ class FilterSession:
 
     def tick(self, now_ns: int) -> SessionOutput:
         """The dead-man watchdog: one zero per channel whose human input has timed out."""
+        if (jump := self._clock_jump(now_ns)) is not None:
+            return jump
         timeout = self._human_timeout_ns
         twist = gripper = None
         events: tuple[LogEvent, ...] = ()
@@ -374,7 +399,7 @@ class FilterSession:
                 "(human_timeout_s): stopped with a zero command, holding",
             )
             if channel is self._twist:
-                twist = StampedTwist(now_ns, self.frame_id, np.zeros(TWIST_DOF))
+                twist = StampedTwist(now_ns, channel.frame, np.zeros(TWIST_DOF))
             else:
                 gripper = StampedScalar(now_ns, 0.0)
         if twist is None and gripper is None:
@@ -434,6 +459,31 @@ class FilterSession:
         )
 
     # ------------------------------------------------------------------ internals
+
+    def _clock_jump(self, now_ns: int) -> SessionOutput | None:
+        """None while the clock runs forward; when it jumps back (a looping bag, a simulator
+        reset), every stamp seen belongs to another timeline: stop, forget the inputs, restart."""
+        last, self._last_now = self._last_now, now_ns
+        if last is None or now_ns >= last:
+            return None
+        self._counters["clock_jumps"] += 1
+        twist = gripper = None
+        if not self._twist.holding:
+            twist = StampedTwist(now_ns, self._twist.frame, np.zeros(TWIST_DOF))
+        if not self._gripper.holding:
+            gripper = StampedScalar(now_ns, 0.0)
+        for channel in (self._twist, self._gripper):
+            channel.stop()
+            channel.last_human_stamp = channel.human_time = None
+            channel.last_robot_stamp = channel.robot_time = None
+            channel.robot = None
+        events = self._throttle.event(
+            now_ns,
+            "warn",
+            "clock_jump",
+            f"clock jumped back by {(last - now_ns) / NS_PER_S:.3f} s: stopped, inputs forgotten",
+        )
+        return SessionOutput(twist=twist, gripper=gripper, events=events)
 
     def _dropped(self, counter: str, now_ns: int, who: str, value: object) -> SessionOutput:
         self._counters[counter] += 1
@@ -501,7 +551,13 @@ class FilterSession:
         return SessionOutput(gripper=StampedScalar(stamp_ns, 0.0))
 
     def _human_step(
-        self, channel: _Channel, u_h: FloatArray, stamp_ns: int, now_ns: int, frame: str
+        self,
+        channel: _Channel,
+        u_h: FloatArray,
+        stamp_ns: int,
+        now_ns: int,
+        frame: str,
+        grad: FloatArray | None,
     ) -> SessionOutput:
         cfg = self._config
         who = f"human {channel.name}"
@@ -533,6 +589,7 @@ class FilterSession:
 
         channel.human_time = human_time
         channel.holding = False
+        channel.frame = frame
         robot_ok = channel.robot is not None and (
             now_ns - channel.robot_time < self._robot_timeout_ns
         )
@@ -553,7 +610,7 @@ class FilterSession:
             return SessionOutput(twist=zero.twist, gripper=zero.gripper, events=events)
 
         try:
-            res = channel.filter.step(u_h, channel.robot)
+            res = channel.filter.step(u_h, channel.robot, grad=grad)
             u_con = np.asarray(res.u_con, dtype=np.float64)
             if not np.isfinite(u_con).all():
                 raise WEFilterError(f"non-finite filter output {u_con.tolist()}")

@@ -110,12 +110,16 @@ class WEFilterNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("we_filter", **kwargs)
-        for spec in PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, descriptor(spec))
-        config = SessionConfig.from_parameters(
-            {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
-        )
-        self._session = FilterSession(config)
+        try:
+            for spec in PARAMETERS:
+                self.declare_parameter(spec.name, spec.default, descriptor(spec))
+            config = SessionConfig.from_parameters(
+                {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
+            )
+            self._session = FilterSession(config)
+        except Exception:
+            self.destroy_node()  # a refused start must not leave a half-built node in the graph
+            raise
         self._build = MessageBuilder(
             lambda name: _MESSAGE_CLASSES[name.rpartition("/")[2]],
             float_array=lambda values: array.array("d", values),

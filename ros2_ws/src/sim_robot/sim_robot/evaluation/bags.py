@@ -3,7 +3,9 @@
 Written through :mod:`we_filter.bag_io` (Jazzy typestore, atomic writer), under the names the
 nodes use in namespace ``/teleop`` (docs/conventions.md), so the bag opens in Foxglove or
 PlotJuggler and replays with ``ros2 bag play`` (with ``--clock`` or the recorded ``/clock``).
-Log times are simulated time since the episode's start, as the nodes stamp with ``use_sim_time``.
+Stamps and log times are simulated time plus :data:`TIME_ORIGIN` (1 s): the nodes stamp with
+``use_sim_time``, and the origin keeps every message off time 0, where the rosbags mcap reader
+skips a whole chunk (it takes a chunk starting at 0 for an empty one).
 
 Per control tick ``t``: ``human_twist``/``human_gripper`` (operator), ``robot_twist``/
 ``robot_gripper`` (planner) and ``filtered_twist``/``filtered_gripper`` (filter output) at ``t``;
@@ -15,6 +17,7 @@ no operator or filter topics: the planner's command goes to the arm directly.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +46,8 @@ from sim_robot.evaluation.episode import EpisodeResult
 __all__ = ["BAG_TOPICS", "NAMESPACE", "write_episode_bag"]
 
 NAMESPACE = "/teleop"
+#: Bag time (s) of the episode's start.
+TIME_ORIGIN = 1.0
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 JOINT_STATE = "sensor_msgs/msg/JointState"
 STRING = "std_msgs/msg/String"
@@ -74,7 +79,7 @@ _FILTER_STATUS_NAME = "we_filter: filter"
 
 
 def _ns(t: float) -> int:
-    return round(t * NS_PER_S)
+    return round((TIME_ORIGIN + t) * NS_PER_S)
 
 
 def _twist(stamp: int, vec: np.ndarray) -> Any:
@@ -165,10 +170,10 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
             (after, "/joint_states", joints),
             (after, f"{ns}/task_status", _T[STRING](data=trace.status[k])),
         ]
-    messages += [
-        (r.stamp_ns, "/diagnostics", diagnostics_msg(r, _FILTER_STATUS_NAME))
-        for r in trace.diagnostics
-    ]
+    for report in trace.diagnostics:
+        stamp = report.stamp_ns + _ns(0.0)
+        report = dataclasses.replace(report, stamp_ns=stamp)
+        messages.append((stamp, "/diagnostics", diagnostics_msg(report, _FILTER_STATUS_NAME)))
     messages += [
         (_ns(t), f"{ns}/camera/image_raw", _image(_ns(t), rgb)) for t, rgb in trace.images
     ]

@@ -18,6 +18,7 @@ Mode ``mig`` passes the task-cost gradient to the filter (:func:`task_cost_gradi
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -41,6 +42,7 @@ from sim_robot.evaluation.operator import (
     SimulatedOperator,
     profile_by_name,
 )
+from sim_robot.monitor import TaskStatus
 from sim_robot.observation import Observation
 from sim_robot.sim import PandaSim
 
@@ -244,26 +246,31 @@ def episode_seeds(seed: int, index: int) -> tuple[int, np.random.Generator, np.r
     )
 
 
-def task_cost_gradient(output: PlannerOutput, config: PlannerConfig, u_r: FloatArray,
-                       position: FloatArray, orientation: FloatArray) -> FloatArray:
+def task_cost_gradient(
+    output: PlannerOutput,
+    config: PlannerConfig,
+    position: FloatArray,
+    orientation: FloatArray,
+    opening: float,
+) -> FloatArray:
     """∇J (7,) of the planner's task cost at the current state, for the MIG filter.
 
-    The task cost is the planner's own, built from its current sub-goal ``(p*, q*)`` and gains::
+    The task cost is the planner's own, built from its current sub-goal ``(p*, q*, w*)``
+    (``output``) and its gains (``config``)::
 
-        J = K_p/2 ‖p − p*‖² + K_R/2 ‖θ‖² + J_g,   θ = 2 log(q* q⁻¹)
+        J = K_p/2 ‖p − p*‖² + K_R/2 ‖θ‖² + K_g/2 (w − w*)²,   θ = 2 log(q* q⁻¹)
 
-    With ``ṗ = v`` and ``d/dt ½‖θ‖² = −θ·ω`` (θ is an eigenvector of the inverse left Jacobian of
-    SO(3)), ``∇_v J = K_p (p − p*)`` and ``∇_ω J = −K_R θ``: the planner's unsaturated action is
-    ``−∇J``, the steepest descent. The gripper's goal opening is internal to the planner; its
-    channel is filtered alone (1 DOF), where only the sign of the gradient matters, so
-    ``∇_g J = −u_R[6] / K_g`` (the sign of ``w − w*``).
+    for the tool position ``p`` (m), orientation ``q`` (xyzw) and finger opening ``w`` (m).
+    With ``ṗ = v``, ``ẇ = g`` and ``d/dt ½‖θ‖² = −θ·ω`` (θ is an eigenvector of the inverse
+    left Jacobian of SO(3)), ``∇_v J = K_p (p − p*)``, ``∇_ω J = −K_R θ`` and
+    ``∇_g J = K_g (w − w*)``: the planner's unsaturated action is ``−∇J``, its steepest descent.
     """
     theta = orientation_error(orientation, output.goal_orientation)
     return np.concatenate(
         [
-            config.k_position * (position - output.goal_position),
+            config.k_position * (np.asarray(position) - output.goal_position),
             -config.k_orientation * theta,
-            [-u_r[6] / config.k_gripper],
+            [config.k_gripper * (float(opening) - output.goal_opening)],
         ]
     )
 
@@ -292,6 +299,11 @@ class ClosedLoop:
         self.session = None
         if spec.mode != "autonomy":
             self.session = FilterSession(SessionConfig(mode=spec.mode))
+        self.profile = spec.profile
+        if self.operator is None:
+            self.profile = "none"
+        elif settings.operator_bag is not None:
+            self.profile = "recorded"
 
     def close(self) -> None:
         """Release the simulator."""
@@ -323,8 +335,9 @@ class ClosedLoop:
                 grad = None
                 if spec.mode == "mig":
                     grad = task_cost_gradient(
-                        plan, self.planner_config, u_r, obs.ee_position, obs.ee_orientation
-                    )
+                        plan, self.planner_config, obs.ee_position, obs.ee_orientation,
+                        obs.gripper_opening,
+                    )  # fmt: skip
                 u_con, diag, debugs = self._filter(t, u_h, u_r, grad)
                 u_h_all.append(u_h)
                 u_con_all.append(u_con)
@@ -342,7 +355,7 @@ class ClosedLoop:
             else:
                 idle_since = None
             if recorder is not None:
-                recorder.add(t, u_h, u_r, u_con, diag, obs, status.to_json())
+                recorder.add(t, u_h, u_r, u_con, diag, obs, _status_json(status))
                 recorder.debug.append(debugs)
                 self._record_slow(recorder, steps, obs.sim_time)
 
@@ -356,7 +369,7 @@ class ClosedLoop:
             mode=spec.mode,
             index=spec.index,
             seed=spec.seed,
-            profile=spec.profile if self.operator is not None else "none",
+            profile=self.profile,
             success=bool(status.success),
             failure_reason="gave_up" if gave_up else str(status.failure_reason),
             knocked_over=bool(status.knocked_over),
@@ -406,6 +419,13 @@ class ClosedLoop:
             for name in ("accepted", "e_r", "e_c", "effort")
         )
         return u_con, diag, debugs  # type: ignore[return-value]
+
+
+def _status_json(status: TaskStatus) -> str:
+    """``status`` as the ``task_status`` JSON; numpy scalars are written as plain numbers."""
+    return json.dumps(
+        status.to_dict(), sort_keys=True, separators=(",", ":"), default=lambda x: x.item()
+    )
 
 
 def _grad(grad: FloatArray | None, part: slice) -> dict[str, FloatArray]:

@@ -9,6 +9,8 @@ numbers), so the modes are compared on the same scenarios and their differences 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -122,8 +124,6 @@ def run_experiment(
     Raises:
         SimRobotError: an episode failed; the message names it (mode, index, seed) and the cause.
     """
-    import time
-
     start = time.monotonic()
     specs = episode_specs(config)
     results: dict[str, list[EpisodeResult]] = {m: [] for m in config.modes}
@@ -143,6 +143,9 @@ def _map(
         for spec in specs:
             yield _guarded(runner, spec)
         return
+    # One BLAS thread per worker (read by numpy when a spawned worker imports it): the workers
+    # are the parallelism, and threaded OpenBLAS costs milliseconds per small solve under load.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     context = multiprocessing.get_context(START_METHOD)
     processes = min(workers, len(specs))
     with context.Pool(processes) as pool:

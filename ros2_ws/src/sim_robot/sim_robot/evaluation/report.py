@@ -113,8 +113,8 @@ def _values(results: Sequence[EpisodeResult], name: str) -> np.ndarray:
     return x[np.isfinite(x)]
 
 
-def _mean_interval(x: np.ndarray) -> dict[str, float | int | None]:
-    """Mean, sample SD and the 95% t interval of the mean."""
+def _mean_interval(x: np.ndarray, low: float, high: float) -> dict[str, float | int | None]:
+    """Mean, sample SD and the 95% t interval of the mean, clipped to the range [low, high]."""
     n = len(x)
     if n == 0:
         return {"n": 0, "mean": None, "sd": None, "low": None, "high": None}
@@ -123,7 +123,8 @@ def _mean_interval(x: np.ndarray) -> dict[str, float | int | None]:
         return {"n": 1, "mean": mean, "sd": None, "low": None, "high": None}
     sd = float(x.std(ddof=1))
     half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
-    return {"n": n, "mean": mean, "sd": sd, "low": mean - half, "high": mean + half}
+    return {"n": n, "mean": mean, "sd": sd, "low": max(low, mean - half),
+            "high": min(high, mean + half)}  # fmt: skip
 
 
 def _t_test(a: np.ndarray, b: np.ndarray, *, log: bool = False) -> dict[str, float | None] | None:
@@ -179,8 +180,8 @@ def summary(result: ExperimentResult) -> dict:
                 "low": _num(s.time.low),
                 "high": _num(s.time.high),
             },
-            "cosine_distance": _mean_interval(_values(results, "cosine_distance")),
-            "acceptance_ratio": _mean_interval(_values(results, "acceptance_ratio")),
+            "cosine_distance": _mean_interval(_values(results, "cosine_distance"), 0.0, 2.0),
+            "acceptance_ratio": _mean_interval(_values(results, "acceptance_ratio"), 0.0, 1.0),
             "knock_overs": sum(r.knocked_over for r in results),
             "outcomes": dict(sorted(Counter(r.outcome for r in results).items())),
             "tests_vs_we": (
