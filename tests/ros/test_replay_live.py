@@ -97,7 +97,7 @@ def generate_test_description():
                     "bag": str(bag),
                     "output": str(live),
                     "rate": str(RATE),
-                    "start_delay": "3.0",
+                    "start_delay": "5.0",  # discovery of node, recorder and probe first
                     "stop_when_played": "false",
                 }.items(),
             ),
