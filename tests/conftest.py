@@ -8,6 +8,7 @@ never imported, because `launch` and `launch_ros` cannot be installed here.
 from __future__ import annotations
 
 import ast
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -168,6 +169,16 @@ class PackageSources:
 class Workspace:
     root: Path
     packages: tuple[PackageSources, ...]
+
+    @cached_property
+    def pins(self) -> dict[str, str]:
+        """{distribution: version} pinned in requirements*.txt, names normalised (PEP 503)."""
+        pins = {}
+        for requirements in ("requirements.txt", "requirements-mediapipe.txt"):
+            text = (self.root / requirements).read_text(encoding="utf-8")
+            for name, version in re.findall(r"^([A-Za-z0-9_.-]+)==(\S+)", text, re.MULTILINE):
+                pins[re.sub(r"[-_.]+", "-", name).lower()] = version
+        return pins
 
     @property
     def real_ros_test_files(self) -> list[Path]:

@@ -8,7 +8,6 @@ image's pip step installs.
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 
@@ -155,19 +154,8 @@ def test_every_declared_dependency_is_used(workspace, name):
     assert not unused, f"{name}/package.xml declares {unused}, which no source of the package uses"
 
 
-def _pinned_distributions() -> dict[str, str]:
-    root = Path(__file__).resolve().parents[1]
-    pins = {}
-    for requirements in ("requirements.txt", "requirements-mediapipe.txt"):
-        for line in (root / requirements).read_text(encoding="utf-8").splitlines():
-            match = re.match(r"^([A-Za-z0-9_.-]+)==(\S+)", line.strip())
-            if match:
-                pins[match.group(1).lower().replace("_", "-")] = match.group(2)
-    return pins
-
-
 def test_pip_only_libraries_are_pinned_in_requirements_and_not_declared_as_keys(workspace):
-    pins = _pinned_distributions()
+    pins = workspace.pins
     for package in workspace.packages:
         imports = package.imports(package.module_files + package.test_files)
         declared = _names(_manifest(workspace, package.name).exec_depends)

@@ -164,7 +164,9 @@ class Planner:
             return False
         elapsed = t - (self._phase_start if self._phase_start is not None else t)
         if phase is Phase.CLOSE:
-            if abs(w - self._stall_width) > c.stall_width:
+            # Stalled: no further closing by more than stall_width for stall_time. Only progress
+            # restarts the wait, so finger chatter on the object does not hold the phase.
+            if w < self._stall_width - c.stall_width:
                 self._stall_time, self._stall_width = t, w
             stalled = t - self._stall_time >= c.stall_time
             return elapsed >= c.grasp_settle_time and (stalled or w <= c.closed_width)

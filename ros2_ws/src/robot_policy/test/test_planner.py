@@ -69,6 +69,20 @@ def test_close_phase_ends_when_the_fingers_stall_on_the_object():
     assert lift.goal_opening == 0.0  # keeps squeezing while carrying
 
 
+class ChatteringTool(IdealTool):
+    """Fingers that chatter by +-1 mm once they press on the object."""
+
+    def apply(self, action: np.ndarray) -> None:
+        super().apply(action)
+        if self.opening <= OBJECT_WIDTH + 1e-9:
+            self.opening = OBJECT_WIDTH + (0.001 if round(self.t / DT) % 2 else 0.0)
+
+
+def test_close_phase_ends_even_when_the_fingers_chatter_on_the_object():
+    phases, _ = _run(Planner(PlannerConfig(goal_noise=0.0)), ChatteringTool())
+    assert Phase.LIFT in phases
+
+
 def test_actions_respect_the_configured_limits():
     config = PlannerConfig(goal_noise=0.0)
     _, outputs = _run(Planner(config), IdealTool())

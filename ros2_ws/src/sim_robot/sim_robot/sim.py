@@ -24,7 +24,7 @@ import pybullet as p
 from sim_robot.arm import PandaArm
 from sim_robot.camera import render_rgb
 from sim_robot.config import SimConfig
-from sim_robot.differential_ik import clamp_norm
+from sim_robot.differential_ik import JointLimits, clamp_norm
 from sim_robot.errors import SimRobotError
 from sim_robot.monitor import ObjectState, TaskMonitor, TaskStatus
 from sim_robot.observation import Observation
@@ -80,6 +80,11 @@ class PandaSim:
     def handles(self) -> SceneHandles:
         """Body ids of the scene's parts."""
         return self._scene
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """URDF position limits and (scaled) speed limits of the 7 arm joints, as enforced."""
+        return self._arm.limits
 
     def reset(self, seed: int | None = None) -> Observation:
         """Start a new episode (``seed`` defaults to the configured one): the saved nominal scene

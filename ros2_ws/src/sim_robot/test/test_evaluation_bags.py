@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
-
 from sim_robot.errors import SimRobotError
 from sim_robot.evaluation.bags import BAG_TOPICS, TIME_ORIGIN, write_episode_bag
 from sim_robot.evaluation.episode import EpisodeSettings, EpisodeSpec, run_episode
@@ -70,7 +69,8 @@ def test_bag_messages_are_in_time_order_and_the_clock_runs(tmp_path, we_episode)
     clock = [m.clock.sec + m.clock.nanosec * 1e-9 for _, m in messages["/clock"]]
     assert clock[-1] == pytest.approx(TIME_ORIGIN + we_episode.duration)
     image = messages["/teleop/camera/image_raw"][0][1]
-    assert image.encoding == "rgb8" and len(image.data) == image.height * image.step
+    assert image.encoding == "rgb8"
+    assert len(image.data) == image.height * image.step
 
 
 def test_autonomy_bag_has_no_operator_or_filter_topics(tmp_path):

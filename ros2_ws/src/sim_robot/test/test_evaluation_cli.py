@@ -6,7 +6,6 @@ import io
 import json
 
 import pytest
-
 from sim_robot.evaluation.cli import build_parser, main
 from sim_robot.evaluation.progress import ProgressBar
 
@@ -80,6 +79,7 @@ def test_progress_bar_reports_counts_without_a_terminal():
         bar.advance("we #0 success")
     bar.close()
     lines = stream.getvalue().splitlines()
-    assert lines[-1].startswith("we_eval [") and "4/4 episodes" in lines[-1]
+    assert lines[-1].startswith("we_eval [")
+    assert "4/4 episodes" in lines[-1]
     assert "we #0 success" in lines[-1]
     assert "#" * 30 in lines[-1]

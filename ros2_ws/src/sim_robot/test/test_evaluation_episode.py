@@ -97,7 +97,8 @@ def test_passthrough_applies_the_human_action_within_the_limits():
 def test_autonomy_runs_the_planner_alone_and_reports_no_operator_figures():
     result = run_episode(_spec("autonomy", record=True))
     assert result.profile == "none"
-    assert result.cosine_distance is None and result.acceptance_ratio is None
+    assert result.cosine_distance is None
+    assert result.acceptance_ratio is None
     np.testing.assert_array_equal(result.trace.u_con, result.trace.u_r)
     assert np.isnan(result.trace.u_h).all()
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from sim_robot.errors import SimRobotError
 from sim_robot.evaluation.episode import EpisodeResult, EpisodeSettings, EpisodeSpec
 from sim_robot.evaluation.experiment import ExperimentConfig, episode_specs, run_experiment

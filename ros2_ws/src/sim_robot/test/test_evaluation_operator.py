@@ -22,6 +22,7 @@ DT = 1.0 / 20.0
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down, [x, y, z, w]
 OBJECT = np.array([0.55, -0.15, 0.10])
 BIN = np.array([0.45, 0.30, 0.0])
+GRASP_OFFSET = np.array([0.0, 0.0, 0.06])
 
 
 def _task() -> OperatorTask:
@@ -71,12 +72,12 @@ class PointHand:
         )
 
     def apply(self, u: np.ndarray) -> None:
-        held = self.opening < 0.03 and np.linalg.norm(self.obj + [0, 0, 0.06] - self.p) < 0.03
+        held = self.opening < 0.03 and np.linalg.norm(self.obj + GRASP_OFFSET - self.p) < 0.03
         self.p = self.p + u[:3] * DT
         self.q = _qmul(_quat_from_rotvec(u[3:6] * DT), self.q)
         self.opening = float(np.clip(self.opening + u[6] * DT, 0.0, 0.08))
         if held:
-            self.obj = self.p - [0, 0, 0.06]
+            self.obj = self.p - GRASP_OFFSET
         self.t += DT
 
 
@@ -139,7 +140,7 @@ def test_backouts_move_away_from_the_goal_near_it():
     away = 0
     for u, phase, obs in zip(actions, phases, observations, strict=True):
         if phase is OperatorPhase.DESCEND:
-            to_goal = OBJECT + [0, 0, 0.06] - obs.ee_position
+            to_goal = OBJECT + GRASP_OFFSET - obs.ee_position
             if np.dot(u[:3], to_goal) < 0.0:
                 away += 1
     assert away >= 3
@@ -152,7 +153,7 @@ def test_without_backouts_tremor_or_bursts_the_operator_never_moves_away_while_d
     actions, phases, observations, *_ = _drive(calm, seed=0)
     for u, phase, obs in zip(actions, phases, observations, strict=True):
         if phase is OperatorPhase.DESCEND:
-            to_goal = OBJECT + [0, 0, 0.06] - obs.ee_position
+            to_goal = OBJECT + GRASP_OFFSET - obs.ee_position
             assert np.dot(u[:3], to_goal) >= 0.0
 
 
@@ -172,7 +173,7 @@ def test_reaction_delay_hides_a_pose_jump_for_the_delay():
     op = SimulatedOperator(profile, _task(), np.random.default_rng(0), DT)
     hand = PointHand()
     first = op.act(hand.observe())
-    hand.p = hand.p + [0.0, 0.05, 0.0]  # the arm jumps after the first tick
+    hand.p = hand.p + np.array([0.0, 0.05, 0.0])  # the arm jumps after the first tick
     responses = []
     for k in range(1, 10):
         hand.t = k * DT
@@ -218,3 +219,43 @@ def test_task_refuses_a_wrongly_shaped_offset():
 def test_control_period_must_be_positive():
     with pytest.raises(SimRobotError, match="control_period"):
         SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), 0.0)
+
+
+class NoGripHand(PointHand):
+    """A hand whose fingers never close (e.g. a filter that rejects every closing command)."""
+
+    def apply(self, u: np.ndarray) -> None:
+        super().apply(np.concatenate([u[:6], [0.0]]))
+
+
+def test_operator_tries_again_when_the_fingers_did_not_close():
+    hand = NoGripHand()
+    op = SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), DT)
+    for _ in range(round(40.0 / DT)):
+        hand.apply(op.act(hand.observe()))
+    assert op.regrasps >= 2
+    assert op.phase is not OperatorPhase.DONE
+
+
+def test_operator_gives_up_on_a_stalled_arm_and_tries_another_motion():
+    profile = dataclasses.replace(PROFILES["careful"], tremor=0.0, overspeed_rate=0.0)
+    hand = PointHand()
+    op = SimulatedOperator(profile, _task(), np.random.default_rng(0), DT)
+    speeds, ups = [], []
+    for _ in range(round(3.0 / DT)):
+        u = op.act(hand.observe())
+        speeds.append(float(np.linalg.norm(u[:3])))
+        ups.append(u[2])
+        hand.t += DT  # the arm never moves
+    assert op.stalls >= 1
+    retry = [k for k, v in enumerate(speeds) if v == pytest.approx(profile.backout_speed)]
+    assert len(retry) == round(profile.backout_duration / DT)
+    assert retry[0] * DT >= profile.stall_patience
+    assert all(ups[k] >= 0.0 for k in retry)
+
+
+def test_finished_only_after_release():
+    _, phases, _, _, op = _drive(PROFILES["careful"], seed=3)
+    assert op.finished
+    fresh = SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), DT)
+    assert not fresh.finished

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from we_filter.bag_io import FLOAT64, TWIST_STAMPED, BagWriter, float64_msg, twist_stamped_msg
-from we_filter.stamped import StampedTwist
-
 from sim_robot.errors import SimRobotError
 from sim_robot.evaluation.episode import EpisodeSettings, EpisodeSpec, run_episode
 from sim_robot.evaluation.operator import OperatorObservation
 from sim_robot.evaluation.recorded_operator import HOLD_AFTER_END, RecordedOperator
+from we_filter.bag_io import FLOAT64, TWIST_STAMPED, BagWriter, float64_msg, twist_stamped_msg
+from we_filter.stamped import StampedTwist
 
 ORIGIN_NS = 5_000_000_000  # the recording's clock: any origin, episode time 0 = first twist
 
@@ -38,9 +37,11 @@ def _write(path, *, seconds=1.0, rate=30.0, frame="panda_link0", gripper=True):
 def test_actions_are_held_from_the_last_message():
     op = RecordedOperator([0.0, 1.0], [[1, 0, 0, 0, 0, 0], [2, 0, 0, 0, 0, 0]], [0.5], [0.03])
     before_gripper = op.act(_obs(0.2))
-    assert before_gripper[0] == 1.0 and before_gripper[6] == 0.0
+    assert before_gripper[0] == 1.0
+    assert before_gripper[6] == 0.0
     u = op.act(_obs(0.7))
-    assert u[0] == 1.0 and u[6] == pytest.approx(0.03)
+    assert u[0] == 1.0
+    assert u[6] == pytest.approx(0.03)
     assert op.act(_obs(1.05))[0] == 2.0
 
 

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 from sim_robot.evaluation.episode import EpisodeResult
 from sim_robot.evaluation.experiment import ExperimentConfig, ExperimentResult
 from sim_robot.evaluation.report import SUMMARY_SCHEMA, summary, table_markdown, write_report
@@ -97,7 +96,8 @@ def test_table_has_table_i_rows_and_the_paper_columns(experiment):
     header = next(line for line in text.splitlines() if line.startswith("| |"))
     assert header == "| | we | mda | autonomy | paper WE | paper MDA |"
     success = next(line for line in text.splitlines() if line.startswith("| Success rate"))
-    assert "0.67 [" in success and "| 0.64 | 0.39 |" in success
+    assert "0.67 [" in success
+    assert "| 0.64 | 0.39 |" in success
     assert "| Knock-overs | 0 | 1 | 0 |" in text
 
 
@@ -120,4 +120,5 @@ def test_report_files_are_written_and_well_formed(tmp_path, experiment):
 def test_summary_json_has_no_nan(tmp_path, experiment):
     write_report(experiment, tmp_path, plots=False, bags=False)
     text = (tmp_path / "summary.json").read_text()
-    assert "NaN" not in text and "Infinity" not in text
+    assert "NaN" not in text
+    assert "Infinity" not in text

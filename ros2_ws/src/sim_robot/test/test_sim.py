@@ -87,8 +87,8 @@ def test_measured_tool_speed_stays_within_the_linear_limit(sim):
 def test_joint_speeds_and_positions_stay_within_the_urdf_limits(sim):
     """Push the tool outwards and spin it until the arm is stretched against its limits."""
     sim.reset(0)
-    arm = sim._arm  # the URDF limits the arm enforces
-    lower, upper, velocity = arm.limits.lower, arm.limits.upper, arm.limits.velocity
+    limits = sim.joint_limits
+    lower, upper, velocity = limits.lower, limits.upper, limits.velocity
     for obs in _hold(sim, [0.5, 0.0, 0.2, 0.0, 0.0, 1.5], 3.0):
         q, qdot = obs.joint_positions[:7], obs.joint_velocities[:7]
         assert np.all(q >= lower - 1e-3)

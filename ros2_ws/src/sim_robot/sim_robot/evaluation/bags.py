@@ -155,9 +155,7 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
         messages.append((now, f"{ns}/robot_gripper", float64_msg(float(trace.u_r[k, 6]))))
         if with_operator:
             messages.append((now, f"{ns}/filtered_twist", _twist(now, trace.u_con[k])))
-            messages.append(
-                (now, f"{ns}/filtered_gripper", float64_msg(float(trace.u_con[k, 6])))
-            )
+            messages.append((now, f"{ns}/filtered_gripper", float64_msg(float(trace.u_con[k, 6]))))
             messages.extend((now, f"{ns}/filter_debug", debug_msg(d)) for d in trace.debug[k])
         pose = _pose(after, trace.ee_position[k], trace.ee_orientation[k])
         joints = _joint_state(
@@ -174,9 +172,7 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
         stamp = report.stamp_ns + _ns(0.0)
         report = dataclasses.replace(report, stamp_ns=stamp)
         messages.append((stamp, "/diagnostics", diagnostics_msg(report, _FILTER_STATUS_NAME)))
-    messages += [
-        (_ns(t), f"{ns}/camera/image_raw", _image(_ns(t), rgb)) for t, rgb in trace.images
-    ]
+    messages += [(_ns(t), f"{ns}/camera/image_raw", _image(_ns(t), rgb)) for t, rgb in trace.images]
     messages.sort(key=lambda m: m[0])  # stable: within a stamp, the order of the pipeline
     try:
         with BagWriter(staging, topics) as bag:

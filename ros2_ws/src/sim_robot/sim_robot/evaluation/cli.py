@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         type=_names("mode", EPISODE_MODES),
         default=[list(EPISODE_MODES)],
-        help=f"filter modes, space- or comma-separated (default: all of {', '.join(EPISODE_MODES)})",
+        help="filter modes, space- or comma-separated (default: all of "
+        f"{', '.join(EPISODE_MODES)})",
     )
     parser.add_argument(
         "--episodes",
@@ -123,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--control-rate",
         type=_positive_float,
         default=defaults.control_rate,
-        help=f"control rate in Hz; must divide the 240 Hz physics (default {defaults.control_rate:g})",
+        help="control rate in Hz; must divide the 240 Hz physics "
+        f"(default {defaults.control_rate:g})",
     )
     parser.add_argument(
         "--time-limit",

@@ -25,7 +25,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
-
 from robot_policy.config import PlannerConfig
 from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.pose_error import orientation_error
@@ -85,7 +84,8 @@ class EpisodeSettings:
     Attributes:
         control_rate: Control (and operator, planner, filter) rate in Hz; divides 240 Hz.
             30 Hz is the hand tracker's camera rate.
-        time_limit: Simulated seconds after which an unfinished episode fails.
+        time_limit: Simulated seconds after which an unfinished episode fails. 90 s: above
+            the paper's slowest mean completion time (56 s, MDA) with room to spare.
         goal_noise: Bound (m) of the planner's uniform per-axis error on the pick and place
             positions (the paper's ±2 cm).
         operator_bag: A rosbag2 (directory or .mcap) to take ``u_H`` from instead of the
@@ -93,13 +93,13 @@ class EpisodeSettings:
     """
 
     control_rate: float = 30.0
-    time_limit: float = 60.0
+    time_limit: float = 90.0
     goal_noise: float = 0.02
     operator_bag: str | None = None
 
     def __post_init__(self) -> None:
         rate, limit, noise = self.control_rate, self.time_limit, self.goal_noise
-        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0.0):
+        if not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0.0):
             raise SimRobotError(f"control_rate={rate!r} Hz must be a finite number > 0")
         ratio = PHYSICS_RATE / rate
         if abs(ratio - round(ratio)) > 1e-9:
@@ -107,9 +107,9 @@ class EpisodeSettings:
                 f"control_rate={rate!r} Hz must divide the {PHYSICS_RATE:g} Hz physics rate "
                 "(e.g. 10, 20, 30, 40, 60)"
             )
-        if not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0.0):
+        if not (isinstance(limit, int | float) and math.isfinite(limit) and limit > 0.0):
             raise SimRobotError(f"time_limit={limit!r} s must be a finite number > 0")
-        if not (isinstance(noise, (int, float)) and math.isfinite(noise) and noise >= 0.0):
+        if not (isinstance(noise, int | float) and math.isfinite(noise) and noise >= 0.0):
             raise SimRobotError(f"goal_noise={noise!r} m must be a finite number >= 0")
 
     @property

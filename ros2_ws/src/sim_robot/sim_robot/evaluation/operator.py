@@ -14,8 +14,9 @@ Assumptions, stated once here and repeated in ``docs/evaluation.md``:
   ``u = K e(t - τ)``). With ``K τ`` above ``1/e`` a delayed P-law overshoots, so some corrective
   motion comes out of the loop itself and is not scripted.
 * **Sub-goals.** The sequence a person follows for pick-and-place: above the object, down to it,
-  close the hand, lift, carry over the bin, open. A missed or dropped grasp (object not following the
-  hand) sends the operator back to the start of the sequence, as a person watching would.
+  close the hand, lift, carry over the bin, open. A missed or dropped grasp (object not following
+  the hand, or fingers still wide open) sends the operator back to the start of the sequence, as a
+  person watching would.
 * **Tremor.** Hand tremor and residual hand-tracking jitter as first-order (Ornstein-Uhlenbeck)
   velocity noise per axis with standard deviation ``tremor`` and correlation time ``tremor_tau``.
 * **Corrective back-outs near the goal** (named in the paper): within ``backout_radius`` of a
@@ -129,7 +130,7 @@ class OperatorProfile:
             if f.name == "name":
                 continue
             value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not isinstance(value, int | float) or not math.isfinite(value):
                 raise SimRobotError(f"operator profile {f.name}={value!r} must be a finite number")
             if f.name != "grasp_yaw_offset" and value < 0.0:
                 raise SimRobotError(f"operator profile {f.name}={value!r} must be >= 0")
@@ -426,7 +427,11 @@ class SimulatedOperator:
         phase = s.phase
         goal, _ = self._goal(obs)
         reached = float(np.linalg.norm(goal - obs.ee_position)) < tol
-        held = float(np.linalg.norm(self._grasp_point(obs) - obs.ee_position)) < t.grasp_hold
+        # Held as a person sees it: the object still at the hand, and the fingers not wide open.
+        held = (
+            float(np.linalg.norm(self._grasp_point(obs) - obs.ee_position)) < t.grasp_hold
+            and obs.gripper_opening < t.open_opening
+        )
         nxt = phase
         if phase is OperatorPhase.REACH and reached:
             nxt = OperatorPhase.DESCEND

@@ -6,7 +6,8 @@ only the bar chart of the four figures per mode is drawn here.
 ``summary.json`` (schema ``we_eval/summary/1``)::
 
     {"schema": ..., "config": {...}, "paper_table_i": {...},
-     "modes": {mode: {"episodes", "successes", "success_rate": {"observed", "laplace", "low", "high"},
+     "modes": {mode: {"episodes", "successes",
+                      "success_rate": {"observed", "laplace", "low", "high"},
                       "completion_time_s": {"n", "geometric_mean", "low", "high"},
                       "cosine_distance": {"n", "mean", "sd", "low", "high"},
                       "acceptance_ratio": {"n", "mean", "sd", "low", "high"},
@@ -259,7 +260,8 @@ def table_markdown(data: dict) -> str:
         cells = [_interval(modes[m][key], value, digits) + _p(modes[m]["tests_vs_we"], test)
                  for m in names]  # fmt: skip
         lines.append(
-            f"| {label} | " + " | ".join(cells)
+            f"| {label} | "
+            + " | ".join(cells)
             + f" | {paper_we[paper_key]:.{digits}f} | {paper_mda[paper_key]:.{digits}f} |"
         )
     lines.append(
