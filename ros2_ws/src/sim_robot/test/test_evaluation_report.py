@@ -89,6 +89,7 @@ def test_knock_overs_and_outcomes_are_counted(experiment):
     assert mda["knock_overs"] == 1
     assert mda["outcomes"] == {"knocked_over": 1, "success": 1, "timeout": 2}
     assert summary(experiment)["modes"]["we"]["tests_vs_we"] is None
+    assert mda["by_profile"] == {"careful": {"episodes": 4, "successes": 1, "knock_overs": 1}}
 
 
 def test_table_has_table_i_rows_and_the_paper_columns(experiment):

@@ -12,6 +12,7 @@ only the bar chart of the four figures per mode is drawn here.
                       "cosine_distance": {"n", "mean", "sd", "low", "high"},
                       "acceptance_ratio": {"n", "mean", "sd", "low", "high"},
                       "knock_overs", "outcomes": {reason: count},
+                      "by_profile": {profile: {"episodes", "successes", "knock_overs"}},
                       "tests_vs_we": {"success": {"chi2", "p"}, "completion_time": {"t", "df", "p"},
                                       "cosine_distance": {...}, "acceptance_ratio": {...}}}},
      "episodes": [one dict per episode]}
@@ -155,6 +156,17 @@ def _tests_vs(reference: Sequence[EpisodeResult], other: Sequence[EpisodeResult]
     }
 
 
+def _by_profile(results: Sequence[EpisodeResult]) -> dict[str, dict[str, int]]:
+    """Episodes, successes and knock-overs per operator profile."""
+    out: dict[str, dict[str, int]] = {}
+    for r in results:
+        entry = out.setdefault(r.profile, {"episodes": 0, "successes": 0, "knock_overs": 0})
+        entry["episodes"] += 1
+        entry["successes"] += int(r.success)
+        entry["knock_overs"] += int(r.knocked_over)
+    return dict(sorted(out.items()))
+
+
 def summary(result: ExperimentResult) -> dict:
     """The content of ``summary.json`` (see the module docstring)."""
     table = comparison_table(
@@ -185,6 +197,7 @@ def summary(result: ExperimentResult) -> dict:
             "acceptance_ratio": _mean_interval(_values(results, "acceptance_ratio"), 0.0, 1.0),
             "knock_overs": sum(r.knocked_over for r in results),
             "outcomes": dict(sorted(Counter(r.outcome for r in results).items())),
+            "by_profile": _by_profile(results),
             "tests_vs_we": (
                 None if reference is None or mode == "we" else _tests_vs(reference, results)
             ),
