@@ -1,6 +1,6 @@
 # The README's commands. Everything is set up from scratch with python3, pip and make only.
 #   make demo   the main job (closed-loop evaluation of every filter mode)
-#   make test   lint, all tests, colcon build + colcon test, Dockerfile lint
+#   make test   lint, Dockerfile lint, colcon build + colcon test of ros2_ws, pytest tests/
 #   make bench  benchmarks, one JSON object per line
 #   make setup  (idempotent) the .venv with every pinned dependency and the four packages
 
@@ -10,6 +10,8 @@ PIP    := $(PY) -m pip --disable-pip-version-check
 STAMP  := $(VENV)/.setup-complete
 PKGS   := we_filter hand_tracker robot_policy sim_robot
 SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py) tests/support/setup.py
+COLCON   := $(CURDIR)/$(VENV)/bin/colcon
+COLCON_Q := --event-handlers console_cohesion- status- summary+
 
 .PHONY: setup demo test bench lint format clean
 
@@ -36,8 +38,14 @@ format: setup
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
+# Each package's tests run once, under colcon test (as they would in a ROS workspace); pytest over
+# tests/ comes last, so its summary closes the output, and it fails when a package test failed
+# (tests/test_colcon_workspace.py reads ros2_ws/build/<pkg>/pytest.xml).
 test: lint
-	$(PY) -m pytest
+	$(VENV)/bin/hadolint docker/Dockerfile
+	cd ros2_ws && $(COLCON) build $(COLCON_Q)
+	cd ros2_ws && $(COLCON) test $(COLCON_Q) && { $(COLCON) test-result --verbose || true; }
+	$(PY) -m pytest tests
 
 bench: setup
 	@for f in bench/*.py; do $(PY) $$f || exit 1; done
