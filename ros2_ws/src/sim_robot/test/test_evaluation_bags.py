@@ -91,3 +91,13 @@ def test_an_episode_without_trace_is_refused(tmp_path):
     result = run_episode(EpisodeSpec("autonomy", 0, 1, "careful", EpisodeSettings(time_limit=0.5)))
     with pytest.raises(SimRobotError, match="not recorded"):
         write_episode_bag(result, tmp_path / "bag")
+
+
+def test_whole_action_bag_has_one_debug_message_per_tick_and_no_diagnostics(tmp_path):
+    settings = EpisodeSettings(time_limit=1.0, whole_action=True)
+    result = run_episode(EpisodeSpec("we", 0, 1, "careful", settings, record=True))
+    types, messages = _read(write_episode_bag(result, tmp_path / "bag"))
+    assert "/diagnostics" not in types
+    debug = messages["/teleop/filter_debug"]
+    assert len(debug) == result.steps
+    assert debug[0][1].layout.dim[1].label == "vx,vy,vz,wx,wy,wz,g"

@@ -83,3 +83,12 @@ def test_progress_bar_reports_counts_without_a_terminal():
     assert "4/4 episodes" in lines[-1]
     assert "we #0 success" in lines[-1]
     assert "#" * 30 in lines[-1]
+
+
+def test_whole_action_flag_reaches_the_episode_settings(tmp_path):
+    out = tmp_path / "eval"
+    code = main(["--modes", "mda", "--episodes", "1", "--time-limit", "0.5", "--workers", "1",
+                 "--whole-action", "--no-bags", "--no-plots", "--quiet",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0
+    assert json.loads((out / "summary.json").read_text())["config"]["whole_action"] is True

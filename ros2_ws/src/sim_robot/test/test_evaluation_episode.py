@@ -191,3 +191,22 @@ def test_every_filter_mode_and_autonomy_is_an_episode_mode():
     from we_filter.factory import MODES
 
     assert set(EPISODE_MODES) == {*MODES, "autonomy"}
+
+
+def test_whole_action_mda_accepts_or_rejects_all_seven_components_together():
+    settings = EpisodeSettings(time_limit=4.0, whole_action=True)
+    tr = run_episode(_spec("mda", settings=settings, record=True)).trace
+    accepted = tr.accepted.all(axis=1)
+    np.testing.assert_array_equal(tr.accepted, np.repeat(accepted[:, None], 7, axis=1))
+    np.testing.assert_allclose(tr.u_con[accepted], tr.u_h[accepted])
+    np.testing.assert_array_equal(tr.u_con[~accepted], 0.0)
+    # Eq. 1 over the whole vector u, gripper included
+    np.testing.assert_array_equal(accepted, np.sum(tr.u_h * tr.u_r, axis=1) > 0.0)
+    assert tr.debug[0][0].labels == ("vx", "vy", "vz", "wx", "wy", "wz", "g")
+
+
+def test_whole_action_episodes_are_deterministic_too():
+    settings = EpisodeSettings(time_limit=3.0, whole_action=True)
+    assert run_episode(_spec("we", settings=settings)) == run_episode(
+        _spec("we", settings=settings)
+    )

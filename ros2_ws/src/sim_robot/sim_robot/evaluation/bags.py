@@ -141,7 +141,7 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
         for name, kind in BAG_TOPICS.items()
         if with_operator or name.rsplit("/", 1)[-1] not in _OPERATOR_TOPICS
     }
-    if not with_operator:
+    if not trace.diagnostics:
         topics.pop("/diagnostics")
     dt = float(trace.t[1] - trace.t[0]) if len(trace.t) > 1 else 0.0
     ns = NAMESPACE

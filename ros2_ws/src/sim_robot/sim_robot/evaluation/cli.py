@@ -146,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="take the operator's input (human_twist, human_gripper) from this rosbag2 "
         "instead of the simulated operator",
     )
+    parser.add_argument(
+        "--whole-action",
+        action="store_true",
+        help="filter the 7-D action (twist and gripper) as one vector, as in the paper, with the "
+        "core filter, instead of the we_filter node's separate twist and gripper channels",
+    )
     parser.add_argument("--no-bags", action="store_true", help="do not write the mcap bags")
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -179,6 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             time_limit=args.time_limit,
             goal_noise=args.goal_noise,
             operator_bag=None if args.operator_bag is None else str(args.operator_bag),
+            whole_action=args.whole_action,
         )
         config = ExperimentConfig(
             modes=_flatten(args.modes),

@@ -9,7 +9,9 @@ Per control tick (period ``1 / control_rate``), in this order:
    its own ±2 cm goals;
 3. the filter turns them into ``u_con`` through :class:`we_filter.session.FilterSession`, the
    logic of the ``we_filter`` node (twist and gripper channels, limits), with both inputs stamped
-   at the tick's simulated time, so nothing is ever stale;
+   at the tick's simulated time, so nothing is ever stale. With ``whole_action`` instead one
+   7-DOF filter of ``we_filter.factory.make_filter`` takes the paper's whole action vector ``u``
+   (so Eq. 1 of OCIP/MDA and MIG's test span the gripper too) and the arm's own limits apply;
 4. ``u_con`` is commanded and the arm advances one tick.
 
 Mode ``autonomy`` skips the operator and the filter: ``u_con = u_R`` (the robot alone).
@@ -28,9 +30,16 @@ import numpy.typing as npt
 from robot_policy.config import PlannerConfig
 from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.pose_error import orientation_error
+from we_filter.factory import make_filter
 from we_filter.metrics import acceptance_ratio, mean_cosine_distance
 from we_filter.parameters import SessionConfig
-from we_filter.session import DiagnosticsReport, FilterDebug, FilterSession
+from we_filter.session import (
+    GRIPPER_LABELS,
+    TWIST_LABELS,
+    DiagnosticsReport,
+    FilterDebug,
+    FilterSession,
+)
 from we_filter.stamped import NS_PER_S, StampedScalar, StampedTwist
 
 from sim_robot.config import BASE_FRAME, SceneLayout, SimConfig
@@ -65,6 +74,8 @@ BoolArray = npt.NDArray[np.bool_]
 #: The filter modes of ``we_filter`` plus ``autonomy`` (the robot alone, no operator).
 EPISODE_MODES: tuple[str, ...] = ("we", "mda", "ocip_robot", "mig", "passthrough", "autonomy")
 
+#: DOF labels of the whole 7-D action in the ``filter_debug`` layout (``whole_action``).
+ACTION_LABELS: tuple[str, ...] = (*TWIST_LABELS, *GRIPPER_LABELS)
 #: Physics rate of the simulated arm (Hz); the control rate must divide it.
 PHYSICS_RATE = 240.0
 #: Seconds after both the planner and the operator have finished (released the object or given
@@ -90,12 +101,16 @@ class EpisodeSettings:
             positions (the paper's ±2 cm).
         operator_bag: A rosbag2 (directory or .mcap) to take ``u_H`` from instead of the
             simulated operator (``None``: the simulated operator).
+        whole_action: Filter the 7-D action ``u`` as one vector with the core filter (the
+            paper's formulation) instead of the node's separate twist (6) and gripper (1)
+            channels through the filter session (default: the node's).
     """
 
     control_rate: float = 30.0
     time_limit: float = 90.0
     goal_noise: float = 0.02
     operator_bag: str | None = None
+    whole_action: bool = False
 
     def __post_init__(self) -> None:
         rate, limit, noise = self.control_rate, self.time_limit, self.goal_noise
@@ -297,7 +312,10 @@ class ClosedLoop:
         if spec.mode != "autonomy":
             self.operator = make_operator(spec, settings, first, operator_rng)
         self.session = None
-        if spec.mode != "autonomy":
+        self.whole = None
+        if spec.mode != "autonomy" and settings.whole_action:
+            self.whole = make_filter(spec.mode, dof=7)
+        elif spec.mode != "autonomy":
             self.session = FilterSession(SessionConfig(mode=spec.mode))
         self.profile = spec.profile
         if self.operator is None:
@@ -338,7 +356,17 @@ class ClosedLoop:
                         plan, self.planner_config, obs.ee_position, obs.ee_orientation,
                         obs.gripper_opening,
                     )  # fmt: skip
-                u_con, diag, debugs = self._filter(t, u_h, u_r, grad)
+                if self.whole is not None:
+                    res = self.whole.step(u_h, u_r, grad=grad)
+                    u_con = np.asarray(res.u_con, dtype=np.float64)
+                    diag = (np.asarray(res.accepted, dtype=bool), res.e_r, res.e_c, res.effort)
+                    debugs = (
+                        FilterDebug(
+                            round(t * NS_PER_S), "action", ACTION_LABELS, *diag[1:], diag[0]
+                        ),
+                    )
+                else:
+                    u_con, diag, debugs = self._filter(t, u_h, u_r, grad)
                 u_h_all.append(u_h)
                 u_con_all.append(u_con)
                 accepted_all.append(diag[0])
@@ -347,6 +375,10 @@ class ClosedLoop:
             obs = sim.step()
             status = sim.status
             steps += 1
+            if recorder is not None:
+                recorder.add(t, u_h, u_r, u_con, diag, obs, _status_json(status))
+                recorder.debug.append(debugs)
+                self._record_slow(recorder, steps, obs.sim_time)
             if plan.done and getattr(self.operator, "finished", True):
                 idle_since = t if idle_since is None else idle_since
                 if not status.done and t - idle_since >= GIVE_UP_AFTER:
@@ -354,10 +386,6 @@ class ClosedLoop:
                     break
             else:
                 idle_since = None
-            if recorder is not None:
-                recorder.add(t, u_h, u_r, u_con, diag, obs, _status_json(status))
-                recorder.debug.append(debugs)
-                self._record_slow(recorder, steps, obs.sim_time)
 
         cos_d = acc = None
         if u_h_all:
@@ -401,10 +429,10 @@ class ClosedLoop:
         session.on_robot_twist(StampedTwist(now, BASE_FRAME, u_r[:6]), now)
         session.on_robot_gripper(StampedScalar(now, float(u_r[6])), now)
         twist_out = session.on_human_twist(
-            StampedTwist(now, BASE_FRAME, u_h[:6]), now, **_grad(grad, slice(0, 6))
+            StampedTwist(now, BASE_FRAME, u_h[:6]), now, grad=None if grad is None else grad[:6]
         )
         grip_out = session.on_human_gripper(
-            StampedScalar(now, float(u_h[6])), now, **_grad(grad, slice(6, 7))
+            StampedScalar(now, float(u_h[6])), now, grad=None if grad is None else grad[6:]
         )
         if twist_out.twist is None or grip_out.gripper is None:
             events = "; ".join(e.message for e in (*twist_out.events, *grip_out.events))
@@ -426,10 +454,6 @@ def _status_json(status: TaskStatus) -> str:
     return json.dumps(
         status.to_dict(), sort_keys=True, separators=(",", ":"), default=lambda x: x.item()
     )
-
-
-def _grad(grad: FloatArray | None, part: slice) -> dict[str, FloatArray]:
-    return {} if grad is None else {"grad": grad[part]}
 
 
 _Diagnostics = tuple[BoolArray, FloatArray, FloatArray, FloatArray]

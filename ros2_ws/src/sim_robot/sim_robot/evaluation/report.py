@@ -215,6 +215,7 @@ def summary(result: ExperimentResult) -> dict:
             "time_limit_s": cfg.settings.time_limit,
             "goal_noise_m": cfg.settings.goal_noise,
             "operator_bag": cfg.settings.operator_bag,
+            "whole_action": cfg.settings.whole_action,
             "wall_time_s": round(result.wall_time, 3),
         },
         "paper_table_i": {"runs": PAPER_RUNS, **PAPER_TABLE_I},
