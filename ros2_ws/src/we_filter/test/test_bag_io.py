@@ -182,6 +182,16 @@ def test_writer_refuses_an_undeclared_topic_and_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("log_time_ns", [0, -1])
+def test_writer_refuses_a_log_time_that_would_read_back_empty(tmp_path, log_time_ns):
+    with (
+        pytest.raises(WEFilterError, match="log time must be positive"),
+        BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag,
+    ):
+        bag.write("/b", log_time_ns, float64_msg(1.0))
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_writer_refuses_a_non_jazzy_type(tmp_path):
     with pytest.raises(WEFilterError, match="not Jazzy"):
         BagWriter(tmp_path / "out", {"/b": "my_msgs/msg/Thing"})

@@ -253,6 +253,10 @@ class BagWriter:
         if conn is None:
             declared = ", ".join(self._topics)
             raise WEFilterError(f"topic {topic!r} was not declared (declared: {declared})")
+        if int(log_time_ns) <= 0:
+            # rosbags' mcap reader skips every chunk whose first message has log time 0, so such
+            # a bag would read back silently empty; ros2 bag record never writes one.
+            raise WEFilterError(f"log time must be positive (ns), got {log_time_ns}")
         self._writer.write(conn, int(log_time_ns), TYPESTORE.serialize_cdr(msg, conn.msgtype))
         self.counts[topic] += 1
 
