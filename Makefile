@@ -27,8 +27,11 @@ $(STAMP): requirements.txt requirements-mediapipe.txt $(SETUPS)
 		$(foreach p,$(PKGS),-e ros2_ws/src/$(p)) -e tests/support
 	touch $(STAMP)
 
+# The scripted scenarios of the filters alone (seconds), then the closed-loop evaluation of every
+# mode (6 modes x 30 episodes, a few minutes on 2 cores), whose Table-I-style table closes the output.
 demo: setup
-	$(VENV)/bin/we_demo --out out/demo
+	$(VENV)/bin/we_demo --out out/demo/scenarios
+	$(VENV)/bin/we_eval --out out/demo
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -101,3 +101,22 @@ def test_whole_action_bag_has_one_debug_message_per_tick_and_no_diagnostics(tmp_
     debug = messages["/teleop/filter_debug"]
     assert len(debug) == result.steps
     assert debug[0][1].layout.dim[1].label == "vx,vy,vz,wx,wy,wz,g"
+
+
+def test_replaying_the_bag_through_the_filter_gives_the_recorded_commands(tmp_path, we_episode):
+    from we_filter.replay import ReplayOptions, replay
+
+    bag = write_episode_bag(we_episode, tmp_path / "bag")
+    replay(ReplayOptions(input_bag=bag, output_bag=tmp_path / "replayed"))
+    _, recorded = _read(bag)
+    _, replayed = _read(tmp_path / "replayed")
+    n = we_episode.steps
+    for topic in ("/teleop/filtered_twist", "/teleop/filtered_gripper"):
+        assert len(replayed[topic]) >= n
+        for (t_a, a), (t_b, b) in zip(recorded[topic], replayed[topic][:n], strict=True):
+            assert t_a == t_b
+            if topic.endswith("twist"):
+                assert a.twist.linear.x == pytest.approx(b.twist.linear.x)
+                assert a.twist.angular.z == pytest.approx(b.twist.angular.z)
+            else:
+                assert a.data == pytest.approx(b.data)

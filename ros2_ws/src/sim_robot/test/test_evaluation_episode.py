@@ -20,6 +20,7 @@ from sim_robot.evaluation.episode import (
     run_episode,
     task_cost_gradient,
 )
+from sim_robot.evaluation.operator import PROFILES
 from we_filter.metrics import acceptance_ratio, mean_cosine_distance
 
 SHORT = EpisodeSettings(time_limit=4.0)
@@ -210,3 +211,15 @@ def test_whole_action_episodes_are_deterministic_too():
     assert run_episode(_spec("we", settings=settings)) == run_episode(
         _spec("we", settings=settings)
     )
+
+
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_every_profile_steers_the_arm_towards_the_object(profile):
+    spec = _spec("passthrough", profile=profile, record=True)
+    tr = run_episode(spec).trace
+    first = np.linalg.norm(tr.ee_position[0, :2] - tr.object_position[0, :2])
+    last = np.linalg.norm(tr.ee_position[-1, :2] - tr.object_position[-1, :2])
+    assert last < 0.5 * first
+    p = PROFILES[profile]
+    speed = np.linalg.norm(tr.u_h[:, :3], axis=1)
+    assert speed.max() <= p.max_speed * p.overspeed_factor + 5 * p.tremor

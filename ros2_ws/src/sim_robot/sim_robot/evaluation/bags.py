@@ -148,11 +148,12 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
     messages: list[tuple[int, str, Any]] = []
     for k, t in enumerate(trace.t):
         now, after = _ns(t), _ns(t + dt)
+        # Robot before human, as the episode fed the filter: a replay then gives the same output.
+        messages.append((now, f"{ns}/robot_twist", _twist(now, trace.u_r[k])))
+        messages.append((now, f"{ns}/robot_gripper", float64_msg(float(trace.u_r[k, 6]))))
         if with_operator:
             messages.append((now, f"{ns}/human_twist", _twist(now, trace.u_h[k])))
             messages.append((now, f"{ns}/human_gripper", float64_msg(float(trace.u_h[k, 6]))))
-        messages.append((now, f"{ns}/robot_twist", _twist(now, trace.u_r[k])))
-        messages.append((now, f"{ns}/robot_gripper", float64_msg(float(trace.u_r[k, 6]))))
         if with_operator:
             messages.append((now, f"{ns}/filtered_twist", _twist(now, trace.u_con[k])))
             messages.append((now, f"{ns}/filtered_gripper", float64_msg(float(trace.u_con[k, 6]))))
