@@ -17,10 +17,10 @@ COLCON_Q := --event-handlers console_cohesion- status- summary+
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt requirements-mediapipe.txt $(SETUPS)
+$(STAMP): requirements.txt constraints.txt requirements-mediapipe.txt $(SETUPS)
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PIP) install --quiet pip==24.2
-	$(PIP) install --quiet -r requirements.txt
+	$(PIP) install --quiet -r requirements.txt -c constraints.txt
 	# Without its dependencies: they would pull opencv-contrib-python and jax (see requirements.txt).
 	$(PIP) install --quiet --no-deps -r requirements-mediapipe.txt
 	$(PIP) install --quiet --no-deps --no-build-isolation --use-pep517 \
@@ -43,12 +43,13 @@ format: setup
 
 # Each package's tests run once, under colcon test (as they would in a ROS workspace); pytest over
 # tests/ comes last, so its summary closes the output, and it fails when a package test failed
-# (tests/test_colcon_workspace.py reads ros2_ws/build/<pkg>/pytest.xml).
+# (tests/test_colcon_workspace.py reads ros2_ws/build/<pkg>/pytest.xml; WE_FILTER_REQUIRE_COLCON=1
+# makes a missing build or report a failure instead of a skip).
 test: lint
 	$(VENV)/bin/hadolint docker/Dockerfile
 	cd ros2_ws && $(COLCON) build $(COLCON_Q)
 	cd ros2_ws && $(COLCON) test $(COLCON_Q) && { $(COLCON) test-result --verbose || true; }
-	$(PY) -m pytest tests
+	WE_FILTER_REQUIRE_COLCON=1 $(PY) -m pytest tests
 
 bench: setup
 	@for f in bench/*.py; do $(PY) $$f || exit 1; done

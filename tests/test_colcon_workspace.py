@@ -17,11 +17,23 @@ PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
 WORKSPACE = Path(__file__).resolve().parents[1] / "ros2_ws"
 INSTALL, BUILD = WORKSPACE / "install", WORKSPACE / "build"
 
-pytestmark = pytest.mark.skipif(
-    not (INSTALL / "setup.sh").is_file(),
-    reason="no colcon install tree in ros2_ws/install: `make test` runs `colcon build` first "
-    "(or: cd ros2_ws && colcon build)",
-)
+# `make test` sets it: there, a missing build or test report is a failure, not a reason to skip.
+REQUIRED = os.environ.get("WE_FILTER_REQUIRE_COLCON") == "1"
+
+
+def _missing(reason: str) -> None:
+    if REQUIRED:
+        pytest.fail(f"{reason} (WE_FILTER_REQUIRE_COLCON=1)")
+    pytest.skip(reason)
+
+
+@pytest.fixture(autouse=True)
+def _built_workspace() -> None:
+    if not (INSTALL / "setup.sh").is_file():
+        _missing(
+            "no colcon install tree in ros2_ws/install: `make test` runs `colcon build` first "
+            "(or: cd ros2_ws && colcon build)"
+        )
 
 
 @pytest.mark.parametrize("name", PACKAGES)
@@ -68,7 +80,7 @@ def test_colcon_test_ran_the_package_tests_and_all_passed(workspace, name):
         pytest.skip(f"{name} has no tests in test/ yet")
     report = BUILD / name / "pytest.xml"
     if not report.is_file():
-        pytest.skip(f"no {report}: `make test` runs `colcon test` before pytest")
+        _missing(f"no {report}: `make test` runs `colcon test` before pytest")
     tests, bad = _junit_totals(report)
     assert tests > 0, f"colcon test ran no test of {name} ({report})"
     assert bad == 0, f"{bad} failing tests of {name}: see `colcon test-result --verbose`"

@@ -1,9 +1,9 @@
-"""Each node accepts its own parameter file, and docs/ros.md documents every parameter it declares.
+"""Each node accepts its own parameter file, and the README documents every parameter it declares.
 
 The nodes are built as the node tests build them (`make_node`, from tests/support): through the
 in-memory rclpy double here, through real rclpy in the ROS 2 image. Their declared parameters,
 defaults, ranges and descriptions are read back through the public rclpy API, so the table in
-docs/ros.md is checked against the code itself. When a node's parameters change, rewrite them with
+the README is checked against the code itself. When a node's parameters change, rewrite them with
 `WE_FILTER_UPDATE_DOCS=1 .venv/bin/python -m pytest tests/test_node_parameters.py`.
 """
 
@@ -22,10 +22,10 @@ from rclpy.parameter import Parameter
 PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
 NAMESPACE = "/teleop"
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = ROOT / "docs" / "ros.md"
+DOCS = ROOT / "README.md"
 TABLE_BEGIN = "<!-- parameter tables: from the nodes, checked by tests/test_node_parameters.py -->"
 TABLE_END = "<!-- end of parameter tables -->"
-UPDATE_DOCS = "WE_FILTER_UPDATE_DOCS"  # =1: rewrite the tables in docs/ros.md from the nodes
+UPDATE_DOCS = "WE_FILTER_UPDATE_DOCS"  # =1: rewrite the tables in README.md from the nodes
 # Declared by rclpy itself on every node; documented once in the text.
 RCLPY_PARAMETERS = {"use_sim_time", "start_type_description_service"}
 # rcl_interfaces/msg/ParameterType values
@@ -153,7 +153,7 @@ def test_docs_table_documents_every_parameter_of_every_node(make_node):
         text = text[:begin] + expected + text[end:]
         DOCS.write_text(text, encoding="utf-8")
     assert expected in text, (
-        f"docs/ros.md is out of date with the nodes' parameters: rerun with {UPDATE_DOCS}=1 to "
+        f"README.md is out of date with the nodes' parameters: rerun with {UPDATE_DOCS}=1 to "
         f"rewrite its tables, or replace its section from {TABLE_BEGIN!r} to {TABLE_END!r} "
         f"with:\n\n{expected}\n"
     )
