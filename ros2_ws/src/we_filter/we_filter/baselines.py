@@ -45,12 +45,12 @@ class _DirectionFilter(_StatefulFilter):
 
     def __init__(
         self,
-        dof: int,
-        post_rejection: str,
-        scope: str,
-        m_r: float,
-        m_h: float,
-        tolerance: float | ArrayLike,
+        dof: int = 7,
+        post_rejection: str = "zero",
+        scope: str = "vector",
+        m_r: float = 0.5,
+        m_h: float = 0.5,
+        tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
     ) -> None:
         super().__init__(dof, m_r=m_r, m_h=m_h, tolerance=tolerance)
         self.post_rejection: str = _choice("post_rejection", post_rejection, POST_REJECTIONS)
@@ -88,17 +88,6 @@ class OCIPFilter(_DirectionFilter):
     The inequality is strict: a zero human action (or one orthogonal to the robot's) is rejected.
     """
 
-    def __init__(
-        self,
-        dof: int = 7,
-        post_rejection: str = "zero",
-        scope: str = "vector",
-        m_r: float = 0.5,
-        m_h: float = 0.5,
-        tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
-    ) -> None:
-        super().__init__(dof, post_rejection, scope, m_r, m_h, tolerance)
-
     def step(
         self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None
     ) -> FilterResult:
@@ -127,17 +116,6 @@ class MIGFilter(_DirectionFilter):
         dof, post_rejection, scope: as for :class:`OCIPFilter`.
         m_r, m_h, tolerance: used only for the WE diagnostics of the output.
     """
-
-    def __init__(
-        self,
-        dof: int = 7,
-        post_rejection: str = "zero",
-        scope: str = "vector",
-        m_r: float = 0.5,
-        m_h: float = 0.5,
-        tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
-    ) -> None:
-        super().__init__(dof, post_rejection, scope, m_r, m_h, tolerance)
 
     def step(
         self, u_h: ArrayLike, u_r: ArrayLike, *, grad: ArrayLike | None = None
