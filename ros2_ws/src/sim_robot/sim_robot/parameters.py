@@ -1,6 +1,7 @@
 """The ``sim_robot`` node's parameters: name, type, default, range, meaning (ROS-free).
 
-The node turns each ``ParameterSpec`` into a read-only declaration with a descriptor and range;
+The node turns each ``we_filter.parameters.ParameterSpec`` (the same specification the
+``we_filter`` node uses) into a read-only declaration with a descriptor and range;
 ``settings_from_parameters`` turns the values into the frozen configurations, whose constructors
 validate them further (e.g. ``control_hz`` must divide the 240 Hz physics rate). All parameters
 are read once at start-up, hence read-only.
@@ -12,23 +13,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from we_filter.parameters import ParameterSpec
+
 from sim_robot.config import CameraConfig, SceneLayout, SimConfig
 from sim_robot.errors import SimRobotError
 from sim_robot.session import SessionConfig
 
-__all__ = ["PARAMETERS", "NodeSettings", "ParameterSpec", "settings_from_parameters"]
+__all__ = ["PARAMETERS", "NodeSettings", "settings_from_parameters"]
 
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One parameter: ``kind`` is ``double``, ``integer``, ``bool`` or ``string``; ``bounds`` the
-    inclusive range of a number."""
-
-    name: str
-    kind: str
-    default: Any
-    description: str
-    bounds: tuple[float, float] | None = None
+def _spec(
+    name: str, kind: str, default: Any, description: str, bounds: tuple[float, float] | None = None
+) -> ParameterSpec:
+    # The node reads every parameter once at start-up: all are read-only.
+    return ParameterSpec(name, kind, default, description, bounds, read_only=True)
 
 
 _LAYOUT = SceneLayout()
@@ -36,46 +34,46 @@ _SIM = SimConfig()
 _SESSION = SessionConfig()
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec("seed", "integer", 0, "Seed of the first episode; episode k uses seed + k "
+    _spec("seed", "integer", 0, "Seed of the first episode; episode k uses seed + k "
                   "(object yaw, arm jitter).", (0, 2**31 - 1)),
-    ParameterSpec("gui", "bool", False, "Open the PyBullet GUI instead of headless DIRECT mode."),
-    ParameterSpec("control_hz", "double", _SIM.control_hz, "Control rate (Hz): commands are "
+    _spec("gui", "bool", False, "Open the PyBullet GUI instead of headless DIRECT mode."),
+    _spec("control_hz", "double", _SIM.control_hz, "Control rate (Hz): commands are "
                   "applied and state published once per tick; must divide 240.", (1.0, 240.0)),
-    ParameterSpec("real_time_factor", "double", 1.0, "Simulated seconds per wall-clock second "
+    _spec("real_time_factor", "double", 1.0, "Simulated seconds per wall-clock second "
                   "(the tick timer runs at control_hz x this).", (0.01, 100.0)),
-    ParameterSpec("publish_clock", "bool", False, "Publish /clock and stamp every message with "
+    _spec("publish_clock", "bool", False, "Publish /clock and stamp every message with "
                   "the simulated time (run the other nodes with use_sim_time:=true)."),
-    ParameterSpec("command_timeout", "double", _SIM.command_timeout, "A twist or gripper input "
+    _spec("command_timeout", "double", _SIM.command_timeout, "A twist or gripper input "
                   "silent this long (s, simulated) is zeroed.", (0.01, 5.0)),
-    ParameterSpec("max_linear_speed", "double", _SIM.max_linear_speed, "Limit (m/s) on the norm "
+    _spec("max_linear_speed", "double", _SIM.max_linear_speed, "Limit (m/s) on the norm "
                   "of the tool's linear velocity; beyond it commands are scaled down.",
                   (0.01, 2.0)),
-    ParameterSpec("max_angular_speed", "double", _SIM.max_angular_speed, "Limit (rad/s) on the "
+    _spec("max_angular_speed", "double", _SIM.max_angular_speed, "Limit (rad/s) on the "
                   "norm of the tool's angular velocity.", (0.01, 6.0)),
-    ParameterSpec("max_gripper_speed", "double", _SIM.max_gripper_speed, "Limit (m/s) on the "
+    _spec("max_gripper_speed", "double", _SIM.max_gripper_speed, "Limit (m/s) on the "
                   "finger opening velocity.", (0.001, 0.2)),
-    ParameterSpec("refuse_factor", "double", _SESSION.refuse_factor, "A command above this "
+    _spec("refuse_factor", "double", _SESSION.refuse_factor, "A command above this "
                   "multiple of a limit is refused (zero twist) instead of clamped.", (1.0, 100.0)),
-    ParameterSpec("dls_damping", "double", _SIM.dls_damping, "Damping lambda of the damped "
+    _spec("dls_damping", "double", _SIM.dls_damping, "Damping lambda of the damped "
                   "least squares (m): larger is steadier near singularities, less exact.",
                   (0.001, 1.0)),
-    ParameterSpec("tilt_threshold", "double", _SIM.tilt_threshold, "Tilt (rad) from upright at "
+    _spec("tilt_threshold", "double", _SIM.tilt_threshold, "Tilt (rad) from upright at "
                   "which an ungrasped object counts as knocked over.", (0.05, 1.5)),
-    ParameterSpec("time_limit", "double", _SIM.time_limit, "Simulated seconds after which an "
+    _spec("time_limit", "double", _SIM.time_limit, "Simulated seconds after which an "
                   "episode fails with a timeout.", (1.0, 3600.0)),
-    ParameterSpec("camera_rate", "double", _SESSION.camera_rate, "Camera images per simulated "
+    _spec("camera_rate", "double", _SESSION.camera_rate, "Camera images per simulated "
                   "second on camera/image_raw (0 disables it).", (0.0, 30.0)),
-    ParameterSpec("camera_width", "integer", CameraConfig().width, "Camera image width (px).",
+    _spec("camera_width", "integer", CameraConfig().width, "Camera image width (px).",
                   (8, 1024)),
-    ParameterSpec("camera_height", "integer", CameraConfig().height, "Camera image height (px).",
+    _spec("camera_height", "integer", CameraConfig().height, "Camera image height (px).",
                   (8, 1024)),
-    ParameterSpec("holder_x", "double", _LAYOUT.holder_position[0], "Holder centre x (m, "
+    _spec("holder_x", "double", _LAYOUT.holder_position[0], "Holder centre x (m, "
                   "panda_link0).", (0.2, 0.8)),
-    ParameterSpec("holder_y", "double", _LAYOUT.holder_position[1], "Holder centre y (m).",
+    _spec("holder_y", "double", _LAYOUT.holder_position[1], "Holder centre y (m).",
                   (-0.6, 0.6)),
-    ParameterSpec("bin_x", "double", _LAYOUT.bin_position[0], "Bin centre x (m).", (0.2, 0.8)),
-    ParameterSpec("bin_y", "double", _LAYOUT.bin_position[1], "Bin centre y (m).", (-0.6, 0.6)),
-    ParameterSpec("object_yaw_jitter", "double", _LAYOUT.object_yaw_jitter, "Half-width (rad) "
+    _spec("bin_x", "double", _LAYOUT.bin_position[0], "Bin centre x (m).", (0.2, 0.8)),
+    _spec("bin_y", "double", _LAYOUT.bin_position[1], "Bin centre y (m).", (-0.6, 0.6)),
+    _spec("object_yaw_jitter", "double", _LAYOUT.object_yaw_jitter, "Half-width (rad) "
                   "of the seeded random yaw of the object in the holder.", (0.0, 3.14)),
 )  # fmt: skip
 

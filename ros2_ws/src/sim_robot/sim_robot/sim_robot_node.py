@@ -22,7 +22,6 @@ import json
 import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -30,10 +29,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float64, Header, String
 from std_srvs.srv import Trigger
+from we_filter.we_filter_node import descriptor
 
 from sim_robot.config import BASE_FRAME
 from sim_robot.errors import SimRobotError
-from sim_robot.parameters import PARAMETERS, ParameterSpec, settings_from_parameters
+from sim_robot.parameters import PARAMETERS, settings_from_parameters
 from sim_robot.session import SimSession, SimTick
 from sim_robot.sim import PandaSim
 
@@ -41,30 +41,6 @@ __all__ = ["SimRobotNode", "main"]
 
 _QOS_DEPTH = 10
 _LOG_THROTTLE_S = 1.0
-_TYPES = {
-    "double": ParameterType.PARAMETER_DOUBLE,
-    "integer": ParameterType.PARAMETER_INTEGER,
-    "bool": ParameterType.PARAMETER_BOOL,
-    "string": ParameterType.PARAMETER_STRING,
-}
-
-
-def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(
-        name=spec.name, type=_TYPES[spec.kind], description=spec.description, read_only=True
-    )
-    if spec.bounds is not None:
-        low, high = spec.bounds
-        descriptor.additional_constraints = f"in [{low}, {high}]"
-        if spec.kind == "double":
-            descriptor.floating_point_range = [
-                FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
-            ]
-        else:
-            descriptor.integer_range = [
-                IntegerRange(from_value=int(low), to_value=int(high), step=1)
-            ]
-    return descriptor
 
 
 def _time(stamp_ns: int) -> Time:
@@ -78,7 +54,7 @@ class SimRobotNode(Node):
         super().__init__("sim_robot", **kwargs)
         values = {}
         for spec in PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
+            self.declare_parameter(spec.name, spec.default, descriptor(spec))
             values[spec.name] = self.get_parameter(spec.name).value
         settings = settings_from_parameters(values)
         self._publish_clock = settings.publish_clock
