@@ -2,18 +2,19 @@
 #   make demo   the main job (closed-loop evaluation of every filter mode)
 #   make test   lint, Dockerfile lint, colcon build + colcon test of ros2_ws, pytest tests/
 #   make bench  benchmarks, one JSON object per line
-#   make setup  (idempotent) the .venv with every pinned dependency and the four packages
+#   make setup  (idempotent) the .venv with every pinned dependency (real ROS 2 Jazzy from the
+#               ros-jazzy-* wheels included) and every package of ros2_ws/src
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check
 STAMP  := $(VENV)/.setup-complete
-PKGS   := we_filter hand_tracker robot_policy sim_robot
-SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py) tests/support/setup.py
+PKGS   := we_common we_filter hand_tracker robot_policy sim_robot we_bringup
+SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py)
 COLCON   := $(CURDIR)/$(VENV)/bin/colcon
 COLCON_Q := --event-handlers console_cohesion- status- summary+
 
-.PHONY: setup demo test bench lint format clean
+.PHONY: setup demo pipeline test bench lint format clean
 
 setup: $(STAMP)
 
@@ -24,14 +25,26 @@ $(STAMP): requirements.txt constraints.txt requirements-mediapipe.txt $(SETUPS)
 	# Without its dependencies: they would pull opencv-contrib-python and jax (see requirements.txt).
 	$(PIP) install --quiet --no-deps -r requirements-mediapipe.txt
 	$(PIP) install --quiet --no-deps --no-build-isolation --use-pep517 \
-		$(foreach p,$(PKGS),-e ros2_ws/src/$(p)) -e tests/support
+		$(foreach p,$(PKGS),-e ros2_ws/src/$(p))
+	# The real rclpy of the ros-jazzy-* wheels: the node tests have no fallback.
+	$(PY) -c "import rclpy"
 	touch $(STAMP)
 
-# The scripted scenarios of the filters alone (seconds), then the closed-loop evaluation of every
-# mode (6 modes x 30 episodes, a few minutes on 2 cores), whose Table-I-style table closes the output.
+# A short live run of the four nodes as processes (15 s, its bag summary printed), the scripted
+# scenarios of the filters alone (seconds), then the closed-loop evaluation of every mode
+# (6 modes x 30 episodes, a few minutes on 2 cores), whose Table-I-style table closes the output.
 demo: setup
+	$(VENV)/bin/we_pipeline --duration 15 --out out/demo/pipeline --overwrite
 	$(VENV)/bin/we_demo --out out/demo/scenarios
 	$(VENV)/bin/we_eval --out out/demo
+
+# The live pipeline: hand_tracker (on a video made from the hand photographs), robot_policy,
+# we_filter and sim_robot as separate processes in /teleop, every topic recorded; stopped after
+# DURATION seconds, then the summary of the bag. Output in out/pipeline (bag/, logs/, hand.avi,
+# summary.json), replaced on each run. E.g. make pipeline DURATION=60
+DURATION ?= 20
+pipeline: setup
+	$(VENV)/bin/we_pipeline --duration $(DURATION) --out out/pipeline --overwrite
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -1,6 +1,6 @@
 #!/bin/bash
 # The test suite against real ROS 2 Jazzy, inside the image (compose service `test`):
-# each package's tests through colcon (the node tests run unchanged against real rclpy), then the
+# each package's tests through colcon (the node tests with we_common's fixtures), then the
 # cross-package and real-ROS tests in tests/ (launch_testing: replay through the live node and the
 # teleop_sim.launch.py smoke test). Exits non-zero on any failure; pytest's summary line is last.
 set -euo pipefail

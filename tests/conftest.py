@@ -2,7 +2,8 @@
 
 `workspace` describes the colcon workspace as its files state it (package.xml, setup.py, launch and
 config files, Python sources), read without ROS: launch files and setup.py are parsed with `ast`,
-never imported, because `launch` and `launch_ros` cannot be installed here.
+never imported, because `launch` and `launch_ros` cannot be installed here. The rclpy node-test
+fixtures come from we_common.testing (real rclpy only; its import isolates DDS for the run).
 """
 
 from __future__ import annotations
@@ -14,10 +15,23 @@ from functools import cached_property
 from pathlib import Path
 
 import pytest
+from we_common.testing import *  # noqa: F403
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 WORKSPACE_SRC = REPO_ROOT / "ros2_ws" / "src"
-PACKAGE_NAMES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
+# Every package of the workspace (a folder of ros2_ws/src with a package.xml), and those with a node
+# (<pkg>/<pkg>/<pkg>_node.py). Tests take them as the arguments `package_name` and `node_package`
+# (see pytest_generate_tests), so a new package is checked without editing the tests.
+PACKAGE_NAMES = tuple(sorted(p.parent.name for p in WORKSPACE_SRC.glob("*/package.xml")))
+NODE_PACKAGE_NAMES = tuple(
+    name for name in PACKAGE_NAMES if (WORKSPACE_SRC / name / name / f"{name}_node.py").is_file()
+)
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    for argument, names in (("package_name", PACKAGE_NAMES), ("node_package", NODE_PACKAGE_NAMES)):
+        if argument in metafunc.fixturenames:
+            metafunc.parametrize(argument, names)
 
 
 def imported_modules(path: Path) -> set[str]:

@@ -2,7 +2,8 @@
 
 `make test` runs `colcon build` and `colcon test` (the packages' own tests, once) before pytest
 over tests/; these checks read their results instead of running them a second time. Run alone
-without a build, they skip and say so.
+without a build, they skip and say so. Every package of ros2_ws/src is checked (the arguments
+`package_name` and `node_package`, from tests/conftest.py).
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
 WORKSPACE = Path(__file__).resolve().parents[1] / "ros2_ws"
 INSTALL, BUILD = WORKSPACE / "install", WORKSPACE / "build"
 
@@ -36,20 +36,24 @@ def _built_workspace() -> None:
         )
 
 
-@pytest.mark.parametrize("name", PACKAGES)
-def test_every_console_script_is_installed_as_an_executable_under_lib(workspace, name):
-    scripts = workspace.package(name).console_scripts
-    assert scripts, f"{name}/setup.py declares no console script"
+def test_every_node_package_declares_its_node_executable(workspace, node_package):
+    scripts = workspace.package(node_package).console_scripts
+    assert f"{node_package}_node" in scripts, f"{node_package}/setup.py: no {node_package}_node"
+
+
+def test_every_console_script_is_installed_as_an_executable_under_lib(workspace, package_name):
+    scripts = workspace.package(package_name).console_scripts
+    if not scripts:
+        pytest.skip(f"{package_name}/setup.py declares no console script")
     for executable in scripts:
-        path = INSTALL / name / "lib" / name / executable
-        assert path.is_file(), f"`ros2 run {name} {executable}` would not find {path}"
+        path = INSTALL / package_name / "lib" / package_name / executable
+        assert path.is_file(), f"`ros2 run {package_name} {executable}` would not find {path}"
         assert os.access(path, os.X_OK), f"{path} is not executable"
 
 
-@pytest.mark.parametrize("name", PACKAGES)
-def test_launch_and_parameter_files_are_installed_as_in_the_sources(workspace, name):
-    package = workspace.package(name)
-    share = INSTALL / name / "share" / name
+def test_launch_and_parameter_files_are_installed_as_in_the_sources(workspace, package_name):
+    package = workspace.package(package_name)
+    share = INSTALL / package_name / "share" / package_name
     for folder, sources in (("launch", package.launch_files), ("config", package.config_files)):
         installed = sorted(p.name for p in (share / folder).glob("*"))
         assert installed == sorted(
@@ -57,8 +61,8 @@ def test_launch_and_parameter_files_are_installed_as_in_the_sources(workspace, n
         ), f"{share / folder} differs from the sources: a stale build? run colcon build again"
 
 
-@pytest.mark.parametrize("name", PACKAGES)
-def test_package_is_registered_in_the_ament_index_with_its_manifest(workspace, name):
+def test_package_is_registered_in_the_ament_index_with_its_manifest(workspace, package_name):
+    name = package_name
     index = INSTALL / name / "share" / "ament_index" / "resource_index" / "packages" / name
     assert index.is_file(), f"{name} is not in the ament index: ros2 run/launch cannot find it"
     installed = INSTALL / name / "share" / name / "package.xml"
@@ -74,8 +78,8 @@ def _junit_totals(path: Path) -> tuple[int, int]:
     return tests, bad
 
 
-@pytest.mark.parametrize("name", PACKAGES)
-def test_colcon_test_ran_the_package_tests_and_all_passed(workspace, name):
+def test_colcon_test_ran_the_package_tests_and_all_passed(workspace, package_name):
+    name = package_name
     if not workspace.package(name).test_files:
         pytest.skip(f"{name} has no tests in test/ yet")
     report = BUILD / name / "pytest.xml"

@@ -14,8 +14,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DOCKERFILE = ROOT / "docker" / "Dockerfile"
 # What the image's pip step leaves out, on purpose: the ROS image brings its own build tools
-# (setuptools, wheel, catkin_pkg, colcon), launch_testing on Jazzy wants Ubuntu's pytest, and the
-# linters only run in `make test`.
+# (setuptools, wheel, catkin_pkg, colcon), launch_testing on Jazzy wants Ubuntu's pytest, the
+# linters only run in `make test`, and every ros-jazzy-* wheel (ROS_WHEELS below): the image has
+# ROS 2 Jazzy from apt, which a second rclpy from PyPI would shadow.
 LEFT_OUT_OF_THE_IMAGE = {
     "setuptools",
     "wheel",
@@ -33,7 +34,11 @@ PIP_PROVIDES = {
     "python3-matplotlib": "matplotlib",
     "python3-yaml": "pyyaml",
     "python3-hypothesis": "hypothesis",
+    "python3-pybullet-pip": "pybullet",
+    "python3-mediapipe-pip": "mediapipe",
+    "python3-rosbags-pip": "rosbags",
 }
+ROS_WHEELS = re.compile(r"ros-jazzy-[a-z0-9-]+")
 
 
 def _normalise(name: str) -> str:
@@ -55,10 +60,18 @@ def test_image_is_built_from_the_official_jazzy_ros_base():
     assert re.search(r"^FROM ros:jazzy-ros-base\s*$", _dockerfile(), re.MULTILINE)
 
 
-def test_pip_step_installs_every_pin_but_the_build_and_lint_tools(workspace):
+def test_pip_step_installs_every_pin_but_the_build_and_lint_tools_and_the_ros_wheels(workspace):
     excluded = _excluded_by_pip_step()
-    assert excluded == LEFT_OUT_OF_THE_IMAGE
+    ros_wheels = {name for name in workspace.pins if ROS_WHEELS.fullmatch(name)}
+    assert ros_wheels, "requirements.txt should pin the ros-jazzy-* wheels (rclpy without ROS)"
+    assert excluded == LEFT_OUT_OF_THE_IMAGE | ros_wheels
     assert excluded <= set(workspace.pins), "the filter names a package that is not pinned"
+
+
+def test_rosdep_sees_the_manifest_of_every_package(workspace):
+    copied = set(re.findall(r"^COPY (ros2_ws/src/\w+/package\.xml) \1$", _dockerfile(), re.M))
+    expected = {str(p.manifest.relative_to(ROOT)) for p in workspace.packages}
+    assert copied == expected, "docker/Dockerfile should COPY each package.xml before rosdep"
 
 
 def test_mediapipe_goes_in_without_its_dependencies():

@@ -1,9 +1,9 @@
 """Each node accepts its own parameter file, and the README documents every parameter it declares.
 
-The nodes are built as the node tests build them (`make_node`, from tests/support): through the
-in-memory rclpy double here, through real rclpy in the ROS 2 image. Their declared parameters,
-defaults, ranges and descriptions are read back through the public rclpy API, so the table in
-the README is checked against the code itself. When a node's parameters change, rewrite them with
+The nodes are built as the node tests build them (`make_node`, from we_common.testing), on real
+rclpy. Their declared parameters, defaults, ranges and descriptions are read back through the
+public rclpy API, so the table in the README is checked against the code itself. When a node's
+parameters change, rewrite them with
 `WE_FILTER_UPDATE_DOCS=1 .venv/bin/python -m pytest tests/test_node_parameters.py`.
 """
 
@@ -19,6 +19,8 @@ import yaml
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+# The node packages in the order of the README's tables (every package with a <pkg>_node module:
+# the `node_package` argument, from tests/conftest.py).
 PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
 NAMESPACE = "/teleop"
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,8 +129,12 @@ def _table(package: str, node: Node) -> str:
     return "\n".join(lines)
 
 
-@pytest.mark.parametrize("package", PACKAGES)
-def test_node_accepts_every_value_of_its_parameter_file(make_node, package):
+def test_the_readme_tables_cover_every_node_package(node_package):
+    assert node_package in PACKAGES, f"add {node_package} to PACKAGES (the README's table order)"
+
+
+def test_node_accepts_every_value_of_its_parameter_file(make_node, node_package):
+    package = node_package
     config = _config(package)
     if not config:
         pytest.fail(f"{package}/config/{package}.yaml is missing or sets no parameter")

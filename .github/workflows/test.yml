@@ -1,5 +1,6 @@
 # `make test` on a fresh Ubuntu runner with python3, pip and make only: lint, Dockerfile lint,
-# colcon build + colcon test of ros2_ws (against the in-memory rclpy double), pytest over tests/.
+# colcon build + colcon test of ros2_ws (real rclpy: the ros-jazzy-* wheels that `make setup`
+# installs), pytest over tests/.
 name: make test
 
 on:

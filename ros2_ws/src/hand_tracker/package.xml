@@ -7,10 +7,12 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- Not rosdep keys at the needed versions, so installed by pip, pinned in requirements.txt
-       (`make setup`, and the pip step of docker/Dockerfile): mediapipe==0.10.21 (the last release
-       that bundles its hand models), installed without its own dependencies, plus absl-py, attrs,
-       flatbuffers and protobuf; opencv-python-headless==4.10.0.84 provides cv2 there. -->
+  <!-- A pip-backed rosdep key; the version is pinned in requirements-mediapipe.txt (`make setup`,
+       and the pip step of docker/Dockerfile, which skips the key in rosdep): mediapipe==0.10.21
+       (the last release that bundles its hand models), installed without its own dependencies,
+       plus absl-py, attrs, flatbuffers and protobuf from requirements.txt;
+       opencv-python-headless==4.10.0.84 provides cv2 there. -->
+  <exec_depend>python3-mediapipe-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -26,6 +28,9 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>
 
+  <!-- test/conftest.py: the node-test fixtures (real rclpy, DDS isolation) -->
+  <!-- we_common: node_main (every executable's main) and, in the tests, the rclpy fixtures -->
+  <exec_depend>we_common</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-yaml</test_depend>

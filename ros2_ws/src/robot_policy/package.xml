@@ -20,6 +20,9 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>
 
+  <!-- test/conftest.py: the node-test fixtures (real rclpy, DDS isolation) -->
+  <!-- we_common: node_main (every executable's main) and, in the tests, the rclpy fixtures -->
+  <exec_depend>we_common</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-yaml</test_depend>

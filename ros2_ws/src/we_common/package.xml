@@ -7,12 +7,14 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- we_common.testing imports rclpy and rosgraph_msgs lazily, inside its fixtures. -->
+  <!-- node_main imports rclpy; testing imports rclpy and rosgraph_msgs lazily, in its fixtures. -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-pytest</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- test/: the talker and listener of the DDS isolation tests -->
+  <test_depend>std_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

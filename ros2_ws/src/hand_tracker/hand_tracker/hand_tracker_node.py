@@ -13,15 +13,14 @@ from __future__ import annotations
 
 from typing import Any
 
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Bool, Float64
+from we_common.node_main import spin_node
 
 from .detector import LandmarkDetector
 from .errors import HandTrackerError
@@ -289,15 +288,6 @@ class HandTrackerNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = HandTrackerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console script: spin the node until shutdown; status 1 when its start-up is refused."""
+    return spin_node(HandTrackerNode, name="hand_tracker", refused=(HandTrackerError,), args=args)

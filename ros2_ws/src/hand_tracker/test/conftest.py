@@ -1,4 +1,5 @@
-"""Fixtures of the hand_tracker tests: a synthetic hand, a scripted detector, the photographs."""
+"""Fixtures of the hand_tracker tests: a synthetic hand, a scripted detector, the photographs,
+and the rclpy node-test fixtures of we_common.testing."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 from hand_tracker.detector import HandLandmarks
 from scipy.spatial.transform import Rotation
+from we_common.testing import *  # noqa: F403
 
 IMAGE_SIZE = (640, 480)
 

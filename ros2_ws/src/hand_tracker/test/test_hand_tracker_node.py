@@ -1,4 +1,4 @@
-"""The hand_tracker node through rclpy (the in-memory double when rclpy is missing)."""
+"""The hand_tracker node on real rclpy (the fixtures of we_common.testing)."""
 
 import inspect
 import re
@@ -10,7 +10,7 @@ import pytest
 import yaml
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from hand_tracker.errors import HandTrackerError
-from hand_tracker.hand_tracker_node import HandTrackerNode
+from hand_tracker.hand_tracker_node import HandTrackerNode, main
 from hand_tracker.mapping import TwistMapping
 from hand_tracker.palm import PalmModel
 from hand_tracker.session import SessionConfig
@@ -298,3 +298,12 @@ def test_zero_image_stamps_are_replaced_by_the_node_clock(
     assert spin_until(lambda: probe.got["twist"])
     assert probe.got["twist"][0].header.stamp.sec > 0
     assert "image stamps are zero" in capfd.readouterr().err
+
+
+def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
+    status = main(["hand_tracker_node", "--ros-args", "-p", "source_fps:=30"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert "refusing to start" in err
+    assert "source_fps" in err
+    assert "Traceback" not in err

@@ -12,14 +12,13 @@ Topics (node-relative; the launch file uses namespace ``/teleop``):
 
 from __future__ import annotations
 
-import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
+from we_common.node_main import spin_node
 
 from robot_policy.errors import PolicyError
 from robot_policy.parameters import PARAMETERS, PolicyParameter, settings_from_parameters
@@ -136,15 +135,6 @@ class RobotPolicyNode(Node):
         self._gripper_pub.publish(Float64(data=action[6]))
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RobotPolicyNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console script: spin the node until shutdown; status 1 when its start-up is refused."""
+    return spin_node(RobotPolicyNode, name="robot_policy", refused=(PolicyError,), args=args)

@@ -1,4 +1,4 @@
-"""The robot_policy node through rclpy (the in-memory double where rclpy is missing)."""
+"""The robot_policy node on real rclpy (the fixtures of we_common.testing)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.parameter import Parameter
 from robot_policy import PolicyError
-from robot_policy.robot_policy_node import RobotPolicyNode
+from robot_policy.robot_policy_node import RobotPolicyNode, main
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
@@ -123,3 +123,12 @@ def test_goal_out_of_reach_is_refused_at_start(make_node):
 def test_gain_out_of_its_range_is_refused_at_start(make_node):
     with pytest.raises(Exception, match="k_position"):
         make_node(RobotPolicyNode, parameter_overrides=[Parameter("k_position", value=-1.0)])
+
+
+def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
+    status = main(["robot_policy_node", "--ros-args", "-p", "rate_hz:=60"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert "refusing to start" in err
+    assert "rate_hz" in err
+    assert "Traceback" not in err

@@ -1,4 +1,5 @@
-"""Fixtures of the sim_robot tests: a simulator per test module and a pose-driving helper."""
+"""Fixtures of the sim_robot tests: a simulator per test module, a pose-driving helper, and the
+rclpy node-test fixtures of we_common.testing."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 from robot_policy.pose_error import orientation_error, proportional_twist
 from sim_robot import GRIPPER_DOWN_XYZW, Observation, PandaSim, SimConfig
+from we_common.testing import *  # noqa: F403
 
 
 @pytest.fixture(scope="module")
