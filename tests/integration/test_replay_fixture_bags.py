@@ -1,5 +1,7 @@
 """we_filter_replay over the generated fixture bags, checked message by message against the core
-filters (``we_filter.factory.make_filter``) stepped directly on the recorded inputs.
+filters (``we_filter.factory.make_filter``) stepped directly on the recorded inputs; and the
+bag integrity checks against the official MCAP library (``mcap``, a test-only pin), which validates
+the CRCs ``BagWriter`` fills in and writes files with statistics and every CRC for the scanner.
 
 The bags are generated into a temporary directory by ``tests/fixtures/make_fixture_bags.py``
 (deterministic, seeded), not committed: they are regenerated in well under a second.
@@ -13,6 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
+from mcap.records import Chunk, DataEnd, Footer
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+from we_filter.bag_integrity import scan_mcap
 from we_filter.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -44,8 +51,11 @@ OUTPUTS = {
     f"{NS}/filter_debug": FLOAT64_MULTI_ARRAY,
     "/diagnostics": DIAGNOSTIC_ARRAY,
 }
-# Limits wide enough that no clamping hides the filter's own output.
-WIDE = ["-p", "max_linear:=10.0", "-p", "max_angular:=20.0", "-p", "max_gripper:=1.0"]
+# Limits wide enough, and the rate limiter off, so that nothing hides the filter's own output; the
+# frame explicit (the default frame_id is empty: the first frame seen).
+WIDE = ["-p", "max_linear:=10.0", "-p", "max_angular:=20.0", "-p", "max_gripper:=1.0",
+        "-p", "max_linear_accel:=0.0", "-p", "max_angular_accel:=0.0",
+        "-p", "frame_id:=panda_link0"]  # fmt: skip
 TIMEOUT_NS = NS_PER_S // 5  # human_timeout_s default 0.2
 NOMINAL = [f for f in fixtures.FIXTURES if f.name in ("nominal_mcap", "nominal_sqlite3")]
 ACCEPTED = [f for f in fixtures.FIXTURES if not f.refused]
@@ -237,3 +247,84 @@ def test_fixture_generator_is_deterministic(tmp_path):
         assert files_a == sorted(p.name for p in b[name].iterdir())
         for f in files_a:
             assert (a[name] / f).read_bytes() == (b[name] / f).read_bytes(), f"{name}/{f}"
+
+
+# ---------------------------------------------------------------- the mcap library as an oracle
+
+MCAP_FIXTURES = [f for f in ACCEPTED if f.storage == "mcap"]
+
+
+@pytest.mark.parametrize("fixture", MCAP_FIXTURES, ids=lambda f: f.name)
+def test_the_crcs_bagwriter_fills_in_are_those_the_mcap_library_validates(bags, fixture):
+    path = next(bags[fixture.name].glob("*.mcap"))
+    with path.open("rb") as f:
+        records = list(StreamReader(f, validate_crcs=True, emit_chunks=True).records)
+    chunks = [r for r in records if isinstance(r, Chunk)]
+    assert chunks
+    assert all(c.uncompressed_crc != 0 for c in chunks)  # validated by the library
+    (data_end,) = (r for r in records if isinstance(r, DataEnd))
+    assert data_end.data_section_crc != 0  # validated by the library
+    (footer,) = (r for r in records if isinstance(r, Footer))
+    assert footer.summary_crc != 0
+
+
+def rewrite_with_the_mcap_library(bag, out, compression):
+    """The same rosbag2 bag, its mcap file rewritten by the mcap library: statistics, all CRCs."""
+    out.mkdir()
+    (out / "metadata.yaml").write_bytes((bag / "metadata.yaml").read_bytes())
+    src = next(bag.glob("*.mcap"))
+    with src.open("rb") as f_in, (out / src.name).open("wb") as f_out:
+        reader = make_reader(f_in)
+        writer = Writer(f_out, chunk_size=4096, compression=compression, enable_data_crcs=True)
+        writer.start(profile="ros2", library="mcap-python")
+        summary = reader.get_summary()
+        schema_ids = {
+            sid: writer.register_schema(s.name, s.encoding, s.data)
+            for sid, s in summary.schemas.items()
+        }
+        channel_ids = {
+            cid: writer.register_channel(c.topic, c.message_encoding, schema_ids[c.schema_id],
+                                         c.metadata)
+            for cid, c in summary.channels.items()
+        }  # fmt: skip
+        for _schema, channel, message in reader.iter_messages(log_time_order=False):
+            writer.add_message(
+                channel_ids[channel.id], message.log_time, message.data, message.publish_time
+            )
+        writer.finish()
+    return out
+
+
+@pytest.mark.parametrize(
+    "compression", [CompressionType.NONE, CompressionType.ZSTD, CompressionType.LZ4], ids=str
+)
+def test_a_bag_rewritten_by_the_mcap_library_verifies_and_replays_identically(
+    bags, tmp_path, capsys, compression
+):
+    bag = rewrite_with_the_mcap_library(bags["nominal_mcap"], tmp_path / "lib", compression)
+    scan = scan_mcap(next(bag.glob("*.mcap")))
+    assert "counts of the statistics record" in scan.verified
+    assert {"data section CRC", "summary CRC"} <= set(scan.verified)
+    assert scan.unverified == ()
+    args = ros_params(NOMINAL[0], "we")
+    for run_dir in ("a", "b"):
+        (tmp_path / run_dir).mkdir()
+    run(bags["nominal_mcap"], tmp_path / "a" / "out", args)
+    run(bag, tmp_path / "b" / "out", args)
+    assert "counts of the statistics record" in capsys.readouterr().out
+    for name in ("out.mcap", "metadata.yaml"):
+        got = (tmp_path / "b" / "out" / name).read_bytes()
+        assert got == (tmp_path / "a" / "out" / name).read_bytes()
+
+
+def test_a_flipped_byte_in_a_file_of_the_mcap_library_is_refused(bags, tmp_path, capsys):
+    bag = rewrite_with_the_mcap_library(
+        bags["nominal_mcap"], tmp_path / "lib", CompressionType.NONE
+    )
+    path = next(bag.glob("*.mcap"))
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    assert main([str(bag), str(tmp_path / "out")]) == 1
+    assert "is corrupt" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -7,9 +7,10 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- Not a rosdep key at the needed version, so installed by pip, pinned in requirements.txt
-       (`make setup`, and the pip step of docker/Dockerfile): rosbags==0.10.9, with which
+  <!-- A pip-backed rosdep key; the version is pinned in requirements.txt (`make setup`, and the
+       pip step of docker/Dockerfile, which skips the key in rosdep): rosbags==0.10.9, with which
        we_filter.bag_io and we_filter_replay read and write bags without ROS. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -29,6 +30,9 @@
   <exec_depend>ros2bag</exec_depend>
   <exec_depend>rosbag2_storage_mcap</exec_depend>
 
+  <!-- test/conftest.py: the node-test fixtures (real rclpy, DDS isolation) -->
+  <!-- we_common: node_main (every executable's main) and, in the tests, the rclpy fixtures -->
+  <exec_depend>we_common</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 

@@ -103,11 +103,35 @@ def test_whole_action_bag_has_one_debug_message_per_tick_and_no_diagnostics(tmp_
     assert debug[0][1].layout.dim[1].label == "vx,vy,vz,wx,wy,wz,g"
 
 
-def test_replaying_the_bag_through_the_filter_gives_the_recorded_commands(tmp_path, we_episode):
+@pytest.mark.parametrize(
+    "limiter",
+    [
+        False,
+        pytest.param(
+            True,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the evaluation calls the session once per control step, never its 10 ms "
+                "watchdog tick; with the limiter on, the replay's (and the node's) watchdog "
+                "catch-up steps between inputs make the commands diverge (known gap)",
+            ),
+        ),
+    ],
+    ids=["table_i", "output_limiter"],
+)
+def test_replaying_the_bag_through_the_filter_gives_the_recorded_commands(
+    tmp_path, we_episode, limiter
+):
     from we_filter.replay import ReplayOptions, replay
 
+    # Table I's episodes run the filter without the node's output limiter (on by default in the
+    # node and the replay); --limiter episodes run it at the node's defaults.
+    params = {} if limiter else {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
+    if limiter:
+        settings = EpisodeSettings(time_limit=2.0, output_limiter=True)
+        we_episode = run_episode(EpisodeSpec("we", 0, 1, "aggressive", settings, record=True))
     bag = write_episode_bag(we_episode, tmp_path / "bag")
-    replay(ReplayOptions(input_bag=bag, output_bag=tmp_path / "replayed"))
+    replay(ReplayOptions(input_bag=bag, output_bag=tmp_path / "replayed", parameters=params))
     _, recorded = _read(bag)
     _, replayed = _read(tmp_path / "replayed")
     n = we_episode.steps

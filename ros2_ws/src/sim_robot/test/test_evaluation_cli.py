@@ -92,3 +92,14 @@ def test_whole_action_flag_reaches_the_episode_settings(tmp_path):
                  "--out", str(out)])  # fmt: skip
     assert code == 0
     assert json.loads((out / "summary.json").read_text())["config"]["whole_action"] is True
+
+
+def test_limiter_flag_runs_the_filter_with_the_nodes_output_limiter(tmp_path):
+    out = tmp_path / "eval"
+    code = main(["--modes", "we", "--episodes", "1", "--time-limit", "0.5", "--workers", "1",
+                 "--limiter", "--no-bags", "--no-plots", "--quiet", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    data = json.loads((out / "summary.json").read_text())
+    assert data["config"]["output_limiter"] == {"max_linear_accel": 5.0, "max_angular_accel": 10.0}
+    assert "Output limiter on" in (out / "table.md").read_text()
+    assert data["modes"]["we"]["largest_step"]["linear_m_s"] <= 5.0 / 30.0 * (1 + 1e-9)

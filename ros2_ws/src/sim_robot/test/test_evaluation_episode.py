@@ -17,11 +17,14 @@ from sim_robot.evaluation.episode import (
     EpisodeSettings,
     EpisodeSpec,
     episode_seeds,
+    filter_session_config,
     run_episode,
     task_cost_gradient,
 )
 from sim_robot.evaluation.operator import PROFILES
+from we_filter.limiter import MAX_STEP_S
 from we_filter.metrics import acceptance_ratio, mean_cosine_distance
+from we_filter.parameters import SessionConfig
 
 SHORT = EpisodeSettings(time_limit=4.0)
 
@@ -171,6 +174,7 @@ def test_cost_gradient_matches_a_finite_difference_of_the_cost():
         ({"control_rate": 0.0}, "control_rate"),
         ({"time_limit": -1.0}, "time_limit"),
         ({"goal_noise": float("nan")}, "goal_noise"),
+        ({"output_limiter": True, "whole_action": True}, "whole_action"),
     ],
 )
 def test_bad_settings_are_refused_by_name(changes, message):
@@ -223,3 +227,41 @@ def test_every_profile_steers_the_arm_towards_the_object(profile):
     p = PROFILES[profile]
     speed = np.linalg.norm(tr.u_h[:, :3], axis=1)
     assert speed.max() <= p.max_speed * p.overspeed_factor + 5 * p.tremor
+
+
+# ---------------------------------------------------------------- the node's output limiter
+
+
+def test_table_i_runs_the_filter_without_the_output_limiter_unless_asked():
+    off = filter_session_config("we", EpisodeSettings())
+    on = filter_session_config("we", EpisodeSettings(output_limiter=True))
+    node = SessionConfig()
+    assert (off.max_linear_accel, off.max_angular_accel) == (0.0, 0.0)
+    assert (on.max_linear_accel, on.max_angular_accel) == (
+        node.max_linear_accel,
+        node.max_angular_accel,
+    )
+    assert on.max_linear_accel > 0.0
+
+
+def test_largest_step_is_the_largest_tick_to_tick_change_of_the_applied_command():
+    result = run_episode(_spec("mda", record=True))
+    steps = np.diff(np.vstack([np.zeros(7), result.trace.u_con]), axis=0)  # from rest
+    assert result.max_linear_step == pytest.approx(np.linalg.norm(steps[:, :3], axis=1).max())
+    assert result.max_angular_step == pytest.approx(np.linalg.norm(steps[:, 3:6], axis=1).max())
+    assert result.max_gripper_step == pytest.approx(np.abs(steps[:, 6]).max())
+    assert result.summary()["max_linear_step"] == result.max_linear_step
+
+
+def test_output_limiter_bounds_every_tick_to_tick_change_of_the_twist():
+    # The aggressive operator's bursts, which MDA passes or drops whole, step the command by more.
+    spec = _spec("mda", index=1, profile="aggressive", settings=EpisodeSettings(time_limit=20.0))
+    limited = dataclasses.replace(
+        spec, settings=EpisodeSettings(time_limit=20.0, output_limiter=True)
+    )
+    off, on = run_episode(spec), run_episode(limited)
+    node = SessionConfig()
+    lin, ang = node.max_linear_accel * MAX_STEP_S, node.max_angular_accel * MAX_STEP_S
+    assert off.max_linear_step > lin
+    assert on.max_linear_step <= lin * (1 + 1e-9)
+    assert on.max_angular_step <= ang * (1 + 1e-9)

@@ -14,13 +14,15 @@ from sim_robot.evaluation.report import SUMMARY_SCHEMA, summary, table_markdown,
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def _result(mode, index, *, time=None, cos=0.1, acc=0.9, reason="timeout", knocked=False):
+def _result(mode, index, *, time=None, cos=0.1, acc=0.9, reason="timeout", knocked=False,
+            step=0.0):  # fmt: skip
     success = time is not None
     return EpisodeResult(
         mode=mode, index=index, seed=0, profile="careful", success=success,
         failure_reason="" if success else reason, knocked_over=knocked, completion_time=time,
         duration=time or 60.0, steps=100, cosine_distance=cos, acceptance_ratio=acc,
-        regrasps=0, stalls=0, clamped_steps=0,
+        regrasps=0, stalls=0, clamped_steps=0, max_linear_step=step,
+        max_angular_step=2 * step, max_gripper_step=step / 10,
     )  # fmt: skip
 
 
@@ -29,7 +31,7 @@ def experiment() -> ExperimentResult:
     we = [
         _result("we", 0, time=10.0, cos=0.1, acc=1.0),
         _result("we", 1, time=20.0, cos=0.2, acc=0.9),
-        _result("we", 2, time=40.0, cos=0.3, acc=0.8),
+        _result("we", 2, time=40.0, cos=0.3, acc=0.8, step=0.25),
         _result("we", 3, cos=0.4, acc=0.7),
     ]
     mda = [
@@ -123,3 +125,26 @@ def test_summary_json_has_no_nan(tmp_path, experiment):
     text = (tmp_path / "summary.json").read_text()
     assert "NaN" not in text
     assert "Infinity" not in text
+
+
+def test_largest_step_per_mode_is_the_largest_over_its_episodes(experiment):
+    data = summary(experiment)
+    assert data["modes"]["we"]["largest_step"] == {
+        "linear_m_s": 0.25,
+        "angular_rad_s": 0.5,
+        "gripper_m_s": 0.025,
+    }
+    assert data["modes"]["mda"]["largest_step"]["linear_m_s"] == 0.0
+    text = table_markdown(data)
+    assert "| Largest step, linear (m/s per tick) | 0.250 | 0.000 | 0.000 | | |" in text
+    assert "| Largest step, angular (rad/s per tick) | 0.500 |" in text
+
+
+def test_summary_states_the_output_limiter_and_the_table_says_when_it_was_on(experiment):
+    data = summary(experiment)
+    assert data["config"]["output_limiter"] == {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
+    assert "Output limiter on" not in table_markdown(data)
+    data["config"]["output_limiter"] = {"max_linear_accel": 5.0, "max_angular_accel": 10.0}
+    assert "Output limiter on (max_linear_accel 5 m/s², max_angular_accel 10 rad/s²)" in (
+        table_markdown(data)
+    )

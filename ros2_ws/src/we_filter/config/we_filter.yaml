@@ -13,9 +13,9 @@
     e_bound: 1.0
     # Tolerance tol of Eq. 2 (m/s, rad/s): the disagreement that counts as noise. (in [0.0, 1.0])
     tolerance: 0.01
-    # A robot twist (or gripper) input older than this (s) is stale: the output is zero. (in [0.01, 10.0])
+    # A robot twist (or gripper) input this old (s) is stale: the output is zero by then (the twist's ramp at the max_*_accel rates begins early enough to end there). (in [0.01, 10.0])
     robot_timeout_s: 0.2
-    # Dead-man: a human input older than this (s) stops the arm with one zero and holds. (in [0.01, 10.0])
+    # Dead-man: when a human input is this old (s) the arm has stopped (a ramp at the max_*_accel rates that ends there, one zero with them off) and the node holds. (in [0.01, 10.0])
     human_timeout_s: 0.2
     # Limit on the norm of the output linear velocity (m/s); direction is preserved. (in [0.0, 10.0])
     max_linear: 0.5
@@ -23,8 +23,12 @@
     max_angular: 1.0
     # Limit on the magnitude of the output gripper opening velocity (m/s). (in [0.0, 1.0])
     max_gripper: 0.1
+    # Limit on the rate of change of the output linear velocity (m/s^2): per step, the norm of the change is at most this times the time since the previous command (direction of the change kept); every stop ramps down at this rate. 0: off. (in [0.0, 50.0])
+    max_linear_accel: 5.0
+    # Limit on the rate of change of the output angular velocity (rad/s^2), as max_linear_accel. 0: off. (in [0.0, 100.0])
+    max_angular_accel: 10.0
     # Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: take the first frame seen.
-    frame_id: "panda_link0"
+    frame_id: ""
     # Stamp of the filtered twist: now (node clock at publication, as MoveIt Servo needs) or human (the human input's stamp). (one of now, human)
     output_stamp: "now"
     # human_twist is geometry_msgs/TwistStamped; false: plain geometry_msgs/Twist (teleop_twist_joy, spacenav), stamped on arrival with an empty frame. (read-only: start-up only)

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import errno
+import sqlite3
+
 import numpy as np
 import pytest
-from rosbags.rosbag2 import Reader
+import yaml
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter
 from we_filter.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
+    LATEST_STAMP_NS,
     TWIST,
     TWIST_STAMPED,
     TYPESTORE,
@@ -21,6 +27,7 @@ from we_filter.bag_io import (
     time_msg,
     twist_msg,
     twist_stamped_msg,
+    verify_bag,
 )
 from we_filter.errors import WEFilterError
 from we_filter.parameters import SessionConfig
@@ -205,3 +212,141 @@ def test_writer_is_deterministic(tmp_path):
     b = write_bag(tmp_path / "2" / "bag", records)
     assert (a / "bag.mcap").read_bytes() == (b / "bag.mcap").read_bytes()
     assert (a / "metadata.yaml").read_text() == (b / "metadata.yaml").read_text()
+
+
+# ---------------------------------------------------------------- verification
+
+
+def _floats(n, first=1):
+    return [("/b", k * S, float64_msg(k)) for k in range(first, first + n)]
+
+
+def test_a_written_mcap_bag_verifies_with_its_crcs_and_counts(tmp_path):
+    check = verify_bag(write_bag(tmp_path / "bag", _floats(5)))
+    assert check.storage == "mcap"
+    assert check.message_counts == {"/a": 0, "/b": 5}
+    assert check.verified[0] == "message counts of 2 topic(s) against metadata.yaml"
+    assert {"1 chunk CRC(s)", "data section CRC", "summary CRC"} <= set(check.verified)
+    assert check.unverified == ("no statistics record",)
+
+
+def test_a_written_sqlite3_bag_verifies_its_counts_and_says_contents_are_not(tmp_path):
+    check = verify_bag(write_bag(tmp_path / "bag", _floats(5), storage="sqlite3"))
+    assert check.verified == (
+        "message counts of 2 topic(s) against metadata.yaml",
+        "SQLite quick_check",
+    )
+    assert check.unverified == ("message contents (sqlite3 bags carry no checksums)",)
+
+
+def _set_metadata_count(bag, topic, count):
+    meta = bag / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    for entry in doc["rosbag2_bagfile_information"]["topics_with_message_count"]:
+        if entry["topic_metadata"]["name"] == topic:
+            entry["message_count"] = count
+    meta.write_text(yaml.safe_dump(doc))
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_a_count_that_differs_from_metadata_yaml_is_refused_naming_both(tmp_path, storage):
+    bag = write_bag(tmp_path / "bag", _floats(3), storage=storage)
+    _set_metadata_count(bag, "/b", 4)
+    match = f"metadata.yaml counts 4 message.s. on '/b', the {storage} storage holds 3"
+    with pytest.raises(WEFilterError, match=match):
+        verify_bag(bag)
+    with pytest.raises(WEFilterError, match=match):
+        list(read_bag(bag, {"/b": FLOAT64}))
+
+
+def test_a_row_missing_from_an_sqlite3_bag_is_refused(tmp_path):
+    bag = write_bag(tmp_path / "bag", _floats(3), storage="sqlite3")
+    with sqlite3.connect(next(bag.glob("*.db3"))) as con:
+        con.execute("DELETE FROM messages WHERE id = 2")
+    con.close()
+    with pytest.raises(
+        WEFilterError, match="counts 3 message.s. on '/b', the sqlite3 storage holds 2"
+    ):
+        list(read_bag(bag, {"/b": FLOAT64}))
+
+
+def _rosbags_bag_from_log_time_zero(path, n):
+    """A bag as other tools may write it: rosbags' own Writer, first log time 0."""
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/b", FLOAT64, typestore=TYPESTORE)
+        for k in range(n):
+            writer.write(conn, k * 10_000_000, TYPESTORE.serialize_cdr(float64_msg(k), FLOAT64))
+    return path
+
+
+def test_a_bag_starting_at_log_time_zero_is_refused_instead_of_reading_empty(tmp_path):
+    bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
+    with Reader(bag) as reader:  # what rosbags alone makes of it
+        assert list(reader.messages()) == []
+    with pytest.raises(WEFilterError, match="390 message.s. are in mcap chunks that start at log"):
+        list(read_bag(bag, {"/b": FLOAT64}))
+
+
+def test_what_rosbags_delivers_is_counted_against_metadata_yaml_after_the_last_message(tmp_path):
+    bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
+    with pytest.raises(WEFilterError, match="read 0 message.s. on '/b', metadata.yaml counts 390"):
+        list(read_bag(bag, {"/b": FLOAT64}, verify=False))
+
+
+# ---------------------------------------------------------------- writer failures
+
+
+def test_an_unwritable_output_directory_is_a_clear_error(tmp_path, monkeypatch):
+    def refuse(**kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", kwargs["dir"])
+
+    monkeypatch.setattr("we_filter.bag_io.tempfile.mkdtemp", refuse)
+    with (
+        pytest.raises(
+            WEFilterError, match=r"cannot create output bag .*/out' in .*: Permission denied"
+        ),
+        BagWriter(tmp_path / "out", {"/b": FLOAT64}),
+    ):
+        pass
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_output_under_proc_is_a_clear_error():
+    with (
+        pytest.raises(WEFilterError, match="in '/proc': No such file or directory"),
+        BagWriter("/proc/we_filter_out", {"/b": FLOAT64}),
+    ):
+        pass
+
+
+@pytest.mark.parametrize("where", ["write", "close"])
+def test_a_full_disk_inside_rosbags_is_a_clear_error_and_leaves_nothing(
+    tmp_path, monkeypatch, where
+):
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(McapWriter, where, full)
+    with pytest.raises(WEFilterError, match="output bag .*: No space left on device"):
+        write_bag(tmp_path / "out", _floats(3))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_stamp_past_2038_is_refused_as_unserialisable_and_leaves_nothing(tmp_path):
+    late = LATEST_STAMP_NS + 1
+    msg = twist_stamped_msg(StampedTwist(late, "f", TWIST_VEC))
+    with pytest.raises(WEFilterError, match="cannot serialise a geometry_msgs/msg/TwistStamped"):
+        write_bag(tmp_path / "out", [("/a", late, msg)])
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, SystemExit])
+def test_an_interrupted_writer_leaves_nothing(tmp_path, exc):
+    def interrupted():
+        with BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag:
+            bag.write("/b", S, float64_msg(1.0))
+            raise exc
+
+    with pytest.raises(exc):
+        interrupted()
+    assert list(tmp_path.iterdir()) == []

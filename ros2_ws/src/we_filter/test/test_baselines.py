@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from we_filter import FilterResult, MIGFilter, OCIPFilter, PassThrough, WEFilter, WEFilterError
 
@@ -45,6 +45,9 @@ def test_ocip_zero_dot_product_is_a_rejection():
 @settings(max_examples=60, deadline=None)
 @given(h=action, r=action)
 def test_ocip_vector_decision_is_the_sign_of_eq_1(h, r):
+    # The sign of a dot product that is zero in exact arithmetic depends on the summation order
+    # (6.9e-18 one way, 0.0 the other): such near-orthogonal pairs have no defined decision.
+    assume(abs(float(h @ r)) > 1e-12)
     res = OCIPFilter(DOF).step(h, r)
     assert res.accepted.all() == (float(h @ r) > 0.0)
     assert res.accepted.all() or not res.accepted.any()

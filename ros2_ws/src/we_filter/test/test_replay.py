@@ -1,17 +1,32 @@
-"""we_filter_replay: command line, ROS argument rules, and the replay over small hand-made bags."""
+"""we_filter_replay: command line, ROS argument rules, the replay over small hand-made bags, its
+refusals (nothing filtered, an incomplete or corrupt bag) and its clean failures (unwritable
+output, full disk, signals: those run the tool in a subprocess and read its stderr)."""
 
 from __future__ import annotations
 
+import errno
+import os
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter
 from we_filter.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
+    LATEST_STAMP_NS,
     TWIST,
     TWIST_STAMPED,
+    TYPESTORE,
     BagWriter,
     float64_msg,
     read_bag,
@@ -20,7 +35,9 @@ from we_filter.bag_io import (
 )
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
+from we_filter.limiter import RateLimits
 from we_filter.replay import main, parse_args, replay
+from we_filter.session import WATCHDOG_PERIOD_S
 from we_filter.stamped import StampedTwist, stamp_to_ns, twist_from_twist_stamped
 
 S = 1_000_000_000
@@ -36,25 +53,47 @@ OUTPUTS = {
 }
 
 
+# frame_id explicitly: its default is about to become empty (the first frame seen)
+PANDA = ["--ros-args", "-p", "frame_id:=panda_link0"]
+LIMITER_OFF = ["-p", "max_linear_accel:=0.0", "-p", "max_angular_accel:=0.0"]
+DEFAULT_LIMITS = RateLimits(5.0, 10.0)  # max_linear_accel, max_angular_accel
+
+
+def early_stop_ns(deadline_ns: int, command) -> int:
+    """When the default limiter's stop from ``command`` begins, to be zero by ``deadline_ns``."""
+    return deadline_ns - DEFAULT_LIMITS.stop_time_ns(command) - round(WATCHDOG_PERIOD_S * S)
+
+
 def ts(t, vec, frame="panda_link0"):
     return twist_stamped_msg(StampedTwist(t, frame, vec))
 
 
-def make_bag(path, n=10, ns="/teleop", human_type=TWIST_STAMPED, period=33 * MS):
-    """Robot twists every 10 ms from T0, human twists every ``period`` from T0 + 5 ms."""
+def make_bag(
+    path, n=10, ns="/teleop", human_type=TWIST_STAMPED, period=33 * MS, frame="panda_link0", t0=T0
+):
+    """Robot twists every 10 ms from ``t0``, human twists every ``period`` from ``t0`` + 5 ms."""
     topics = {f"{ns}/human_twist": human_type, f"{ns}/robot_twist": TWIST_STAMPED}
     records = []
     for k in range(n * 4):
-        t = T0 + k * 10 * MS
-        records.append((t, f"{ns}/robot_twist", ts(t, R * (1 + k / 40))))
+        t = t0 + k * 10 * MS
+        records.append((t, f"{ns}/robot_twist", ts(t, R * (1 + k / 40), frame)))
     for k in range(n):
-        t = T0 + 5 * MS + k * period
-        msg = ts(t - MS, H * (1 - k / 20)) if human_type == TWIST_STAMPED else twist_msg(H)
+        t = t0 + 5 * MS + k * period
+        msg = ts(t - MS, H * (1 - k / 20), frame) if human_type == TWIST_STAMPED else twist_msg(H)
         records.append((t, f"{ns}/human_twist", msg))
     records.sort(key=lambda r: r[0])
     with BagWriter(path, topics) as bag:
         for t, topic, msg in records:
             bag.write(topic, t, msg)
+    return path
+
+
+def twist_bag(path, records, storage="mcap"):
+    """A bag of ``(input, log time, message)`` on ``/teleop/{human,robot}_twist``."""
+    topics = {"/teleop/human_twist": TWIST_STAMPED, "/teleop/robot_twist": TWIST_STAMPED}
+    with BagWriter(path, topics, storage=storage) as bag:
+        for name, t, msg in records:
+            bag.write(f"/teleop/{name}", t, msg)
     return path
 
 
@@ -149,27 +188,49 @@ def test_replay_reproduces_the_core_filter_with_recorded_time_as_the_clock(tmp_p
         assert plain.frame_id == "panda_link0"
 
 
-def test_replay_ends_with_the_deadman_zero_after_the_last_human_input(tmp_path):
+@pytest.mark.parametrize("limiter", ["on", "off"])
+def test_replay_ends_with_the_deadman_zero_after_the_last_human_input(tmp_path, limiter):
     make_bag(tmp_path / "in")
-    replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out")]))
+    extra = [] if limiter == "on" else ["--ros-args", *LIMITER_OFF]
+    replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *extra]))
     twists = [r for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]
     assert len(twists) == 11
-    last_human_stamp = T0 + 5 * MS + 9 * 33 * MS - MS
-    assert twists[-1].log_time_ns == last_human_stamp + 200 * MS
+    deadline = T0 + 5 * MS + 9 * 33 * MS - MS + 200 * MS  # the last human stamp + timeout
+    last_command = twist_from_twist_stamped(twists[-2].msg).twist
+    # With the limiter the stop ends by the deadline (here in one step: the command is within
+    # a * MAX_STEP_S of zero); without it the zero comes at the deadline.
+    expected = early_stop_ns(deadline, last_command) if limiter == "on" else deadline
+    assert twists[-1].log_time_ns == expected <= deadline
     np.testing.assert_array_equal(twist_from_twist_stamped(twists[-1].msg).twist, np.zeros(6))
 
 
-def test_replay_publishes_the_deadman_zero_during_a_pause(tmp_path):
+@pytest.mark.parametrize("limiter", ["on", "off"])
+def test_replay_publishes_the_deadman_zero_during_a_pause(tmp_path, limiter):
     make_bag(tmp_path / "in", n=4, period=300 * MS)  # every gap exceeds human_timeout_s
-    replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out")]))
+    extra = [] if limiter == "on" else ["--ros-args", *LIMITER_OFF]
+    replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *extra]))
     twists = [twist_from_twist_stamped(r.msg) for r in outputs(tmp_path / "out")
               if r.topic == "/teleop/filtered_twist"]  # fmt: skip
     zeros = [t.stamp_ns for t in twists if not t.twist.any()]
     # Steps at 5, 305, 605, 905 ms, each followed by a dead-man zero 200 ms after its stamp; the
-    # robot stream ends at 390 ms, so the steps at 605 and 905 ms publish zero too.
-    assert len(twists) == 8
+    # robot stream ends at 150 ms, so the steps at 605 and 905 ms publish zero (stale robot) and
+    # the dead-man after each of them one more zero at its deadline.
     deadman = [T0 + 4 * MS + k * 300 * MS + 200 * MS for k in range(4)]
-    assert zeros == sorted([*deadman, T0 + 605 * MS, T0 + 905 * MS])
+    if limiter == "off":
+        assert len(twists) == 8
+        assert zeros == sorted([*deadman, T0 + 605 * MS, T0 + 905 * MS])
+        return
+    # With the limiter a stop from a moving command ends by the first input deadline: the
+    # human one for the step at 5 ms (in one step), the robot's (150 + 200 ms) for the step at
+    # 305 ms (in two ticks); the stale-robot zeros and the later dead-man zeros stay.
+    assert len(twists) == 9
+    robot_deadline = T0 + 350 * MS
+    assert twists[1].stamp_ns == early_stop_ns(deadman[0], twists[0].twist)
+    assert twists[3].stamp_ns == early_stop_ns(robot_deadline, twists[2].twist)
+    assert twists[3].twist.any()
+    assert twists[4].stamp_ns == twists[3].stamp_ns + 10 * MS <= robot_deadline
+    assert zeros == [twists[1].stamp_ns, twists[4].stamp_ns, T0 + 605 * MS, deadman[2],
+                     T0 + 905 * MS, deadman[3]]  # fmt: skip
 
 
 def test_replay_writes_diagnostics_every_second_of_recorded_time(tmp_path):
@@ -204,7 +265,8 @@ def test_replay_reads_plain_twist_human_input_when_asked(tmp_path):
     make_bag(tmp_path / "in", human_type=TWIST)
     opts = parse_args(
         [str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args",
-         "-p", "human_input_stamped:=false", "-p", "mode:=passthrough"]
+         "-p", "human_input_stamped:=false", "-p", "mode:=passthrough",
+         "-p", "frame_id:=panda_link0"]
     )  # fmt: skip
     replay(opts)
     twists = [r for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]
@@ -244,16 +306,19 @@ def test_corrupt_input_leaves_no_output_bag(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
 
-def test_replay_of_a_bag_with_refused_inputs_logs_and_counts(tmp_path, capsys):
-    topics = {"/teleop/human_twist": TWIST_STAMPED, "/teleop/robot_twist": TWIST_STAMPED}
-    with BagWriter(tmp_path / "in", topics) as bag:
-        bag.write("/teleop/robot_twist", T0, ts(T0, R))
-        bag.write("/teleop/human_twist", T0 + MS, ts(T0 + MS, H, frame="world"))
-        bag.write("/teleop/human_twist", T0 + 2 * MS, ts(T0 + 2 * MS, H * np.nan))
-    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 0
+def test_replay_of_a_bag_with_some_refused_inputs_logs_counts_and_succeeds(tmp_path, capsys):
+    twist_bag(
+        tmp_path / "in",
+        [("robot_twist", T0, ts(T0, R)),
+         ("human_twist", T0 + MS, ts(T0 + MS, H, frame="world")),
+         ("human_twist", T0 + 2 * MS, ts(T0 + 2 * MS, H * np.nan)),
+         ("human_twist", T0 + 3 * MS, ts(T0 + 3 * MS, H))],
+    )  # fmt: skip
+    assert main([str(tmp_path / "in"), str(tmp_path / "out"), *PANDA]) == 0
     captured = capsys.readouterr()
     assert "[ERROR]" in captured.err
     assert "frame_id 'world' differs" in captured.err
+    assert "refused inputs: {'/teleop/human_twist': 2}" in captured.out
     assert "'frame_refused': 1" in captured.out
     assert "'dropped_nonfinite': 1" in captured.out
 
@@ -292,3 +357,349 @@ def test_replay_accepts_the_packaged_parameter_file(tmp_path):
     )  # fmt: skip
     assert opts.parameters["max_linear"] == 0.5
     assert replay(opts).written["/teleop/filtered_twist"] == 11
+
+
+# ---------------------------------------------------------------- nothing filtered (exit 3)
+
+
+def last_line(err):
+    return err.strip().splitlines()[-1]
+
+
+def test_a_bag_in_another_frame_exits_3_naming_the_counter_and_leaves_nothing(tmp_path, capsys):
+    make_bag(tmp_path / "in", n=150, frame="base_link")  # a UR arm's bag
+    assert main([str(tmp_path / "in"), str(tmp_path / "out"), *PANDA]) == 3
+    line = last_line(capsys.readouterr().err)
+    assert line.startswith("we_filter_replay: error: no filtered twist: 750 of 750 twist inputs ")
+    assert "750 of 750 twist inputs refused: frame 'base_link' is not 'panda_link0'" in line
+    assert "/teleop/human_twist 150 of 150, frame_refused 150" in line
+    assert "/teleop/robot_twist 600 of 600, frame_refused 600" in line
+    assert line.endswith("; no output bag")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def test_the_same_bag_replays_with_its_own_frame(tmp_path):
+    make_bag(tmp_path / "in", n=150, frame="base_link")
+    args = [str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args", "-p", "frame_id:=base_link"]
+    assert main(args) == 0
+
+
+def test_every_human_input_non_finite_exits_3_with_that_reason(tmp_path, capsys):
+    humans = [("human_twist", T0 + k * MS, ts(T0 + k * MS, H * np.inf)) for k in range(1, 6)]
+    twist_bag(tmp_path / "in", [("robot_twist", T0, ts(T0, R)), *humans])
+    assert main([str(tmp_path / "in"), str(tmp_path / "out"), *PANDA]) == 3
+    line = last_line(capsys.readouterr().err)
+    assert "5 of 6 twist inputs refused: non-finite values" in line
+    assert "/teleop/human_twist 5 of 5, dropped_nonfinite 5" in line
+
+
+def test_a_refused_robot_input_leaves_only_zeros_and_exits_3(tmp_path, capsys):
+    records = []
+    for t in (T0 + k * 10 * MS for k in range(4)):
+        records += [("robot_twist", t, ts(t, R, frame="world")), ("human_twist", t + MS, ts(t, H))]
+    twist_bag(tmp_path / "in", records)
+    assert main([str(tmp_path / "in"), str(tmp_path / "out"), *PANDA]) == 3
+    line = last_line(capsys.readouterr().err)
+    assert "4 of 8 twist inputs refused: frame 'world' is not 'panda_link0'" in line
+    assert "the other 4 /teleop/human_twist input(s) got zero: /teleop/robot_twist missing" in line
+
+
+def test_a_bag_without_human_input_exits_3(tmp_path, capsys):
+    twist_bag(tmp_path / "in", [("robot_twist", T0, ts(T0, R))])
+    assert main([str(tmp_path / "in"), str(tmp_path / "out"), *PANDA]) == 3
+    assert "no filter step: the bag holds no human input (messages: /teleop/human_twist 0, " in (
+        last_line(capsys.readouterr().err)
+    )
+
+
+# ---------------------------------------------------------------- incomplete or corrupt input
+
+
+def test_the_summary_says_what_was_verified_and_what_cannot_be(tmp_path, capsys):
+    make_bag(tmp_path / "in")
+    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "input verified: message counts of 2 topic(s) against metadata.yaml, 1 chunk CRC(s), "
+        "data section CRC, summary CRC, counts of the message indexes\n"
+    ) in out
+    assert "not verifiable: no statistics record\n" in out
+
+
+def test_the_summary_of_an_sqlite3_bag_says_its_contents_are_not_verifiable(tmp_path, capsys):
+    records = [("robot_twist", T0, ts(T0, R)), ("human_twist", T0 + MS, ts(T0 + MS, H))]
+    twist_bag(tmp_path / "in", records, storage="sqlite3")
+    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "input verified: message counts of 2 topic(s) against metadata.yaml, SQLite " in out
+    assert "not verifiable: message contents (sqlite3 bags carry no checksums)" in out
+
+
+def rosbags_written(path, stamps):
+    """A bag from rosbags' Writer alone (no CRCs, log time 0 allowed), robot then human twists."""
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = [
+            writer.add_connection(f"/teleop/{name}", TWIST_STAMPED, typestore=TYPESTORE)
+            for name in ("robot_twist", "human_twist")
+        ]
+        for k, t in enumerate(stamps):
+            msg = ts(t + MS, H if k % 2 else R)
+            writer.write(conns[k % 2], t, TYPESTORE.serialize_cdr(msg, TWIST_STAMPED))
+    return path
+
+
+def test_a_bag_whose_first_log_time_is_0_is_refused_not_read_as_empty(tmp_path, capsys):
+    rosbags_written(tmp_path / "in", [k * 10 * MS for k in range(390)])
+    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 1
+    assert "390 message(s) are in mcap chunks that start at log time 0" in (
+        last_line(capsys.readouterr().err)
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def chunk_span(mcap):
+    """(start, end) byte offsets of the first chunk record of an mcap file."""
+    data, at = mcap.read_bytes(), 8
+    while data[at] != 0x06:
+        at += 9 + struct.unpack_from("<Q", data, at + 1)[0]
+    return at, at + 9 + struct.unpack_from("<Q", data, at + 1)[0]
+
+
+def message_records(mcap, start, end):
+    """Offsets of the message records inside an uncompressed chunk record at ``start``."""
+    data = mcap.read_bytes()
+    at, found = start + 9 + 8 + 8 + 8 + 4 + 4 + 8, []
+    while at < end:
+        if data[at] == 0x05:
+            found.append(at)
+        at += 9 + struct.unpack_from("<Q", data, at + 1)[0]
+    return found
+
+
+def flip(path, at):
+    data = bytearray(path.read_bytes())
+    data[at] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def test_a_message_lost_to_one_flipped_byte_of_a_bag_without_crcs_is_refused(tmp_path, capsys):
+    bag = rosbags_written(tmp_path / "in", [T0 + k * MS for k in range(780)])
+    mcap = next(bag.glob("*.mcap"))
+    flip(mcap, message_records(mcap, *chunk_span(mcap))[400])  # the opcode: rosbags skips it
+    assert main([str(bag), str(tmp_path / "out")]) == 1
+    line = last_line(capsys.readouterr().err)
+    assert "is corrupt" in line
+    assert "its message index lists 390" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def test_sixty_single_byte_flips_in_a_chunk_are_all_refused(tmp_path, capsys):
+    bag = make_bag(tmp_path / "in", n=40)
+    start, end = chunk_span(next(bag.glob("*.mcap")))
+    rng = np.random.default_rng(20240613)
+    codes = []
+    for k, at in enumerate(rng.choice(np.arange(start, end), size=60, replace=False)):
+        copy = shutil.copytree(bag, tmp_path / f"flip{k}")
+        flip(next(copy.glob("*.mcap")), int(at))
+        codes.append(main([str(copy), str(tmp_path / f"out{k}")]))
+        shutil.rmtree(copy)
+    capsys.readouterr()
+    assert codes == [1] * 60
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def test_log_times_after_2038_are_refused_by_name(tmp_path, capsys):
+    late = 2**31 * S
+    assert late > LATEST_STAMP_NS
+    twist_bag(tmp_path / "in", [("robot_twist", late, ts(T0, R)), ("human_twist", late, ts(T0, H))])
+    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 1
+    line = last_line(capsys.readouterr().err)
+    assert "/teleop/robot_twist message at log time 2147483648.000 s (2038-01-19T03:14:08Z)" in line
+    assert "is after 2038-01-19T03:14:07Z" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+# ---------------------------------------------------------------- output failures, cleanly
+
+
+def test_an_unwritable_output_directory_ends_with_one_line(tmp_path, capsys, monkeypatch):
+    """Injected: mkdtemp raises PermissionError as for a user without write access."""
+    make_bag(tmp_path / "in")
+    (tmp_path / "ro").mkdir()
+
+    def refuse(**kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", kwargs["dir"])
+
+    monkeypatch.setattr("we_filter.bag_io.tempfile.mkdtemp", refuse)
+    assert main([str(tmp_path / "in"), str(tmp_path / "ro" / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err == (
+        f"we_filter_replay: error: cannot create output bag '{tmp_path}/ro/out' in "
+        f"'{tmp_path}/ro': Permission denied\n"
+    )
+
+
+def test_an_output_under_proc_ends_with_one_line(tmp_path, capsys):
+    make_bag(tmp_path / "in")
+    assert main([str(tmp_path / "in"), "/proc/we_filter_replay_out"]) == 1
+    assert capsys.readouterr().err == (
+        "we_filter_replay: error: cannot create output bag '/proc/we_filter_replay_out' in "
+        "'/proc': No such file or directory\n"
+    )
+
+
+def test_a_full_disk_mid_write_ends_with_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    """Injected: rosbags' mcap writer raises ENOSPC at its 100th message."""
+    make_bag(tmp_path / "in", n=60)
+    (tmp_path / "disk").mkdir()
+    real, calls = McapWriter.write, []
+
+    def write(self, *args):
+        calls.append(1)
+        if len(calls) == 100:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, *args)
+
+    monkeypatch.setattr(McapWriter, "write", write)
+    assert main([str(tmp_path / "in"), str(tmp_path / "disk" / "out")]) == 1
+    assert last_line(capsys.readouterr().err) == (
+        f"we_filter_replay: error: cannot write output bag '{tmp_path}/disk/out': "
+        "No space left on device"
+    )
+    assert list((tmp_path / "disk").iterdir()) == []
+
+
+@pytest.fixture
+def small_tmpfs(tmp_path):
+    """A 64 KiB tmpfs mounted for the test (root only); skips when it cannot be mounted."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root and mount(8)")
+    cmd = ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=30, check=False)
+    if result.returncode != 0:
+        pytest.skip(f"cannot mount a 64 KiB tmpfs here: {result.stderr.strip()}")
+    try:
+        yield mount
+    finally:
+        if subprocess.run(["umount", str(mount)], timeout=30, check=False).returncode != 0:
+            subprocess.run(["umount", "-l", str(mount)], timeout=30, check=False)
+            pytest.fail("the tmpfs was still busy: a file in it was left open")
+
+
+def test_a_really_full_disk_ends_with_one_line_and_leaves_nothing(tmp_path, small_tmpfs, capsys):
+    make_bag(tmp_path / "in", n=3000)  # about 1.4 MB of output: rosbags writes at 1 MiB
+    assert main([str(tmp_path / "in"), str(small_tmpfs / "out")]) == 1
+    assert last_line(capsys.readouterr().err) == (
+        f"we_filter_replay: error: cannot write output bag '{small_tmpfs}/out': "
+        "No space left on device"
+    )
+    assert list(small_tmpfs.iterdir()) == []
+
+
+def replay_process(bag, out, **popen):
+    return subprocess.Popen(
+        [sys.executable, "-m", "we_filter.replay", str(bag), str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ),
+        **popen,
+    )
+
+
+# The child imports everything as root, then drops to nobody: the interpreter and the standard
+# library may live where nobody cannot read (here, /root/.pyenv), the replay's own files not.
+_AS_NOBODY = """
+import os, sys
+from we_filter.replay import main
+os.setgroups([])
+os.setgid(65534)
+os.setuid(65534)
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_an_output_directory_nobody_may_write_ends_with_one_line():
+    """Real permissions: the replay runs as user nobody (uid 65534) on a directory of root's."""
+    if os.geteuid() != 0:
+        pytest.skip("dropping privileges to nobody needs root")
+    base = Path(tempfile.mkdtemp(prefix="we_filter_replay_nobody_"))  # pytest's tmp is 0700
+    try:
+        base.chmod(0o755)
+        make_bag(base / "in")
+        (base / "ro").mkdir(mode=0o755)
+        proc = subprocess.run(
+            [sys.executable, "-c", _AS_NOBODY, str(base / "in"), str(base / "ro" / "out")],
+            capture_output=True, text=True, timeout=60, env=dict(os.environ), cwd=base,
+            check=False,
+        )  # fmt: skip
+        assert proc.returncode == 1, proc.stderr
+        assert "Traceback" not in proc.stderr
+        assert proc.stderr == (
+            f"we_filter_replay: error: cannot create output bag '{base}/ro/out' in "
+            f"'{base}/ro': Permission denied\n"
+        )
+        assert list((base / "ro").iterdir()) == []
+    finally:
+        shutil.rmtree(base)
+
+
+@pytest.fixture(scope="module")
+def large_bag(tmp_path_factory):
+    """About 50,000 messages: the replay takes a second or more, writing 4 to 5 MB."""
+    return make_bag(tmp_path_factory.mktemp("large") / "in", n=10_000)
+
+
+@pytest.mark.parametrize(
+    "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name
+)
+def test_a_signal_mid_write_ends_with_one_line_and_leaves_nothing(tmp_path, large_bag, sig):
+    proc = replay_process(large_bag, tmp_path / "out")
+    try:
+        deadline = time.monotonic() + 60
+        # Mid-write: rosbags has flushed its first 1 MiB chunk into the hidden directory.
+        while not any(p.stat().st_size > 2**20 for p in tmp_path.glob(".out.*/out/*.mcap")):
+            assert proc.poll() is None, f"replay ended before the signal: {proc.communicate()}"
+            assert time.monotonic() < deadline, "the replay never started writing"
+            time.sleep(0.002)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 128 + sig
+    assert "Traceback" not in err
+    assert last_line(err) == f"we_filter_replay: interrupted by {sig.name}; no output bag"
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- output limiter (default on)
+
+
+def test_replay_ends_a_fast_motion_with_the_limiters_stop_ramp_by_the_deadline(tmp_path):
+    fast = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 1.0])  # the default max_linear, max_angular
+    topics = {"/teleop/human_twist": TWIST_STAMPED, "/teleop/robot_twist": TWIST_STAMPED}
+    with BagWriter(tmp_path / "in", topics) as bag:
+        bag.write("/teleop/robot_twist", T0, ts(T0, R))
+        for k in range(4):  # from rest the limiter needs four 50 ms steps to reach full speed
+            t = T0 + MS + k * 50 * MS
+            bag.write("/teleop/human_twist", t, ts(t, fast))
+    replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args",
+                       "-p", "mode:=passthrough", "-p", "robot_timeout_s:=5.0"]))  # fmt: skip
+    twists = [r for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]
+    vecs = [twist_from_twist_stamped(r.msg).twist for r in twists]
+    times = [r.log_time_ns for r in twists]
+    last = times.index(T0 + MS + 150 * MS)  # the last human step (catch-up ticks come between)
+    np.testing.assert_array_equal(vecs[last], fast)
+    stop = T0 + MS + 150 * MS + 200 * MS  # the dead-man deadline of the last human input
+    first = last + 1
+    assert times[first] == early_stop_ns(stop, fast) == stop - 110 * MS  # ramp bound 0.1 s + tick
+    assert np.diff(times[first:]).tolist() == [10 * MS] * (len(times) - first - 1)  # a step a tick
+    norms = [np.linalg.norm(v[:3]) for v in vecs[last:]]
+    assert norms == sorted(norms, reverse=True)
+    np.testing.assert_array_equal(vecs[-1], np.zeros(6))
+    assert all(v.any() for v in vecs[:-1])
+    assert times[-1] <= stop  # zero by the deadline; the dead-man then holds without a twist

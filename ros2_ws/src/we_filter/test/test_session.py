@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -10,10 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
+from we_filter.limiter import MAX_STEP_S, vector_norm
 from we_filter.parameters import SessionConfig
 from we_filter.session import (
     DEBUG_ROWS,
     TWIST_LABELS,
+    WATCHDOG_PERIOD_S,
     FilterSession,
     SessionOutput,
     clamp_norm,
@@ -24,6 +27,7 @@ S = 1_000_000_000  # ns per second
 MS = 1_000_000
 T0 = 100 * S
 FRAME = "panda_link0"
+WATCHDOG_NS = round(WATCHDOG_PERIOD_S * S)
 H = np.array([0.1, -0.05, 0.02, 0.2, -0.1, 0.05])
 R = np.array([0.08, 0.04, 0.02, 0.1, 0.1, -0.05])
 
@@ -32,8 +36,18 @@ def tw(t_ns: int, vec=H, frame: str = FRAME) -> StampedTwist:
     return StampedTwist(t_ns, frame, np.asarray(vec, dtype=float))
 
 
+# The rules below were written before the output limiter and the empty frame_id default: their
+# sessions keep the limiter off and frame_id FRAME unless a test says otherwise. The behaviour of
+# the defaults (limiter on, first frame seen) is tested under "output limiter" and "frames".
+LIMITER_OFF = {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
+A_LIN, A_ANG = 5.0, 10.0  # the defaults
+FAST = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 1.0])  # the default max_linear and max_angular
+
+
 def session(**params) -> FilterSession:
-    return FilterSession(SessionConfig.from_parameters(params))
+    return FilterSession(
+        SessionConfig.from_parameters({"frame_id": FRAME, **LIMITER_OFF, **params})
+    )
 
 
 def primed(**params) -> FilterSession:
@@ -69,7 +83,7 @@ def test_each_human_twist_is_one_core_filter_step_with_the_latest_robot_twist(mo
 
 
 def test_mig_runs_in_code_with_the_task_cost_gradient_forwarded():
-    s = FilterSession(SessionConfig(mode="mig", max_linear=10.0, max_angular=20.0))
+    s = FilterSession(SessionConfig(mode="mig", max_linear=10.0, max_angular=20.0, **LIMITER_OFF))
     s.on_robot_twist(tw(T0, R), T0)
     grad = -H  # a cost that the human's action decreases
     out = s.on_human_twist(tw(T0 + MS), T0 + MS, grad=grad)
@@ -347,6 +361,21 @@ def test_empty_frame_parameter_takes_the_first_frame_seen():
     assert s.counters["frame_refused"] == 1
 
 
+def test_default_frame_id_filters_an_arm_in_any_frame():
+    s = FilterSession(SessionConfig(mode="passthrough"))  # a UR or Kinova arm: base_link
+    s.on_robot_twist(tw(T0, R, frame="base_link"), T0)
+    out = s.on_human_twist(tw(T0 + MS, H, frame="base_link"), T0 + MS)
+    assert out.twist.frame_id == "base_link"
+    np.testing.assert_array_equal(out.twist.twist, H)
+
+
+def test_empty_input_frame_takes_the_first_frame_seen_when_the_parameter_is_empty():
+    s = session(mode="passthrough", frame_id="")
+    s.on_robot_twist(tw(T0, R, frame="base_link"), T0)
+    out = s.on_human_twist(tw(T0 + MS, frame=""), T0 + MS)  # spacenav, teleop_twist_joy
+    assert out.twist.frame_id == "base_link"
+
+
 def test_reset_forgets_the_first_frame_seen():
     s = session(mode="passthrough", frame_id="")
     s.on_robot_twist(tw(T0, R, frame="tool0"), T0)
@@ -558,11 +587,15 @@ _event = st.tuples(
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(_event, max_size=60), st.sampled_from(["we", "mda", "ocip_robot", "passthrough"]))
+@given(
+    st.lists(_event, max_size=60),
+    st.sampled_from(["we", "mda", "ocip_robot", "passthrough"]),
+    st.sampled_from([LIMITER_OFF, {"max_linear_accel": A_LIN, "max_angular_accel": A_ANG}]),
+)
 def test_any_input_sequence_never_raises_and_publishes_only_finite_commands_within_limits(
-    events, mode
+    events, mode, limiter
 ):
-    s = session(mode=mode, max_linear=0.3, max_angular=0.5, max_gripper=0.05)
+    s = session(mode=mode, max_linear=0.3, max_angular=0.5, max_gripper=0.05, **limiter)
     now = T0
     for kind, offset, advance, values, frame in events:
         now += advance
@@ -581,3 +614,487 @@ def test_any_input_sequence_never_raises_and_publishes_only_finite_commands_with
             assert out.twist.frame_id == FRAME
         if out.gripper is not None:
             assert abs(out.gripper.value) <= 0.05 + 1e-12
+
+
+# ---------------------------------------------------------------- output limiter (default on)
+
+
+def defaults(**params) -> FilterSession:
+    """A session with the node's defaults (limiter on, frame_id empty) and a fresh robot twist."""
+    s = FilterSession(SessionConfig.from_parameters(params))
+    s.on_robot_twist(tw(T0, R), T0)
+    return s
+
+
+def assert_rate_bounded(outputs, a_lin=A_LIN, a_ang=A_ANG, *, start=None):
+    """Each (now_ns, twist) differs from the previous by <= a·dt; before the first comes
+    ``start`` (``(now_ns, twist)``, default: rest, as before any command)."""
+    prev_t, prev = (None, np.zeros(6)) if start is None else start
+    for t, twist in outputs:
+        dt = MAX_STEP_S if prev_t is None else min(max(t - prev_t, 0) / S, MAX_STEP_S)
+        step = twist - prev
+        assert vector_norm(step[:3]) <= a_lin * dt * (1 + 1e-12), (t, twist, prev)
+        assert vector_norm(step[3:]) <= a_ang * dt * (1 + 1e-12), (t, twist, prev)
+        prev_t, prev = t, twist
+
+
+def run_out(s: FilterSession, start_ns: int) -> list[tuple[int, np.ndarray]]:
+    """Tick every WATCHDOG_PERIOD_S from start_ns, as the node does, until nothing is left."""
+    out, t = [], start_ns
+    while (deadline := s.deadline_ns()) is not None and len(out) < 1000:
+        t = max(t + WATCHDOG_NS, deadline) if deadline > t else t + WATCHDOG_NS
+        res = s.tick(t)
+        if res.twist is not None:
+            out.append((t, res.twist.twist))
+    return out
+
+
+def up_to_speed(s: FilterSession, start_ns: int = T0) -> list[tuple[int, np.ndarray]]:
+    """FAST every 50 ms from start_ns until the limited output reaches it (four steps)."""
+    outputs = []
+    for k in range(10):
+        t = start_ns + k * 50 * MS
+        outputs.append((t, s.on_human_twist(tw(t, FAST), t).twist.twist))
+        if np.array_equal(outputs[-1][1], FAST):
+            return outputs
+    raise AssertionError(f"never reached full speed: {outputs}")
+
+
+def test_defaults_turn_the_limiter_on_and_take_the_first_frame_seen():
+    cfg = SessionConfig()
+    assert (cfg.max_linear_accel, cfg.max_angular_accel, cfg.frame_id) == (A_LIN, A_ANG, "")
+    assert cfg.stop_ramp_bound_s == pytest.approx(0.1)  # 0.5 m/s at 5 m/s², 1 rad/s at 10
+
+
+def test_default_limiter_ramps_a_step_of_the_filter_output():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    outputs = []
+    for k in range(8):
+        t = T0 + k * 33 * MS
+        outputs.append((t, s.on_human_twist(tw(t, FAST), t).twist.twist))
+    assert_rate_bounded(outputs)
+    np.testing.assert_allclose(outputs[0][1], FAST * MAX_STEP_S / 0.1)  # from rest, 50 ms
+    np.testing.assert_array_equal(outputs[-1][1], FAST)
+    assert s.counters["rate_limited"] == 3  # a/30 (from rest), then a·33 ms twice, then FAST
+
+
+def test_mdas_zero_fallback_is_ramped_down_not_stepped():
+    s = defaults(mode="mda")
+    robot = np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
+    t = T0
+    for _ in range(5):  # along the robot: accepted, up to 0.4 m/s
+        t += 33 * MS
+        s.on_robot_twist(tw(t, robot), t)
+        s.on_human_twist(tw(t, robot), t)
+    t += 33 * MS
+    s.on_robot_twist(tw(t, robot), t)
+    out = s.on_human_twist(tw(t, -robot), t)  # against the robot: MDA's output is zero
+    assert out.twist.twist[0] == pytest.approx(0.4 - A_LIN * 0.033)
+
+
+def every_tick(s: FilterSession, start_ns: int, until_ns: int) -> list[tuple[int, np.ndarray]]:
+    """Tick every WATCHDOG_PERIOD_S from start_ns (the node's timer, whatever its phase) up to
+    until_ns; the twists published, with their times."""
+    out = []
+    for t in range(start_ns, until_ns + 1, WATCHDOG_NS):
+        res = s.tick(t)
+        if res.twist is not None:
+            out.append((t, res.twist.twist))
+    return out
+
+
+RAMP_NS = round(0.1 * S)  # the stop ramp from FAST at the default limits
+
+
+def test_deadman_stop_ramps_down_before_the_deadline_then_holds():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    motion = up_to_speed(s)
+    t_h = motion[-1][0]
+    deadline = t_h + 200 * MS  # human_time + human_timeout_s
+    begin = deadline - RAMP_NS - WATCHDOG_NS
+    assert s.deadline_ns() == begin  # the replay ticks there
+    stop = run_out(s, t_h)
+    assert stop[0][0] == begin
+    norms = [vector_norm(v[:3]) for _, v in stop]
+    assert norms == sorted(norms, reverse=True)
+    assert all(v.any() for _, v in stop[:-1])
+    np.testing.assert_array_equal(stop[-1][1], np.zeros(6))  # exactly zero, once
+    assert stop[-1][0] <= deadline
+    assert_rate_bounded(motion + stop)
+    assert s.counters["anticipated_stops"] == 1
+    assert s.counters["deadman_stops"] == 1  # committed by run_out's tick at the deadline
+    assert s.deadline_ns() is None  # holding
+    assert s.tick(stop[-1][0] + S) == SessionOutput()
+
+
+@pytest.mark.parametrize("phase_ms", [0.0, 1.0, 5.0, 9.999])
+def test_at_the_nodes_ticks_the_deadman_ramp_is_zero_by_the_deadline_and_commits_there(phase_ms):
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    motion = up_to_speed(s)
+    t_h = motion[-1][0]
+    deadline = t_h + 200 * MS
+    first_tick = t_h + round(phase_ms * MS)
+    last_before = first_tick + (deadline - 1 - first_tick) // WATCHDOG_NS * WATCHDOG_NS
+    before = every_tick(s, first_tick, last_before)
+    assert s.counters["deadman_stops"] == 0  # the input has not timed out yet
+    assert len(before) >= 3
+    np.testing.assert_array_equal(before[-1][1], np.zeros(6))
+    assert all(v.any() for _, v in before[:-1])
+    assert_rate_bounded(motion + before)
+    after = every_tick(s, last_before + WATCHDOG_NS, deadline + S)
+    assert after == []  # the dead-man commits at the deadline without a second zero
+    assert s.counters["deadman_stops"] == 1
+    assert s.diagnostics(deadline + S).holding_twist
+
+
+def test_a_stop_never_publishes_a_non_zero_command_after_its_deadline():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t_h = up_to_speed(s)[-1][0]
+    deadline = t_h + 200 * MS
+    first = s.tick(deadline - RAMP_NS - WATCHDOG_NS)  # the early stop begins
+    assert first.twist.twist.any()
+    late = s.tick(deadline)  # the executor stalled until the deadline
+    np.testing.assert_array_equal(late.twist.twist, np.zeros(6))
+    assert s.counters["deadman_stops"] == 1
+    assert s.deadline_ns() is None
+
+
+def test_robot_deadline_ends_the_ramp_before_the_planner_input_is_stale():
+    s = defaults(mode="passthrough", robot_timeout_s=0.5, human_timeout_s=1.0)
+    deadline = T0 + 500 * MS  # the only robot twist, at T0, plus robot_timeout_s
+    humans = [T0 + 5 * MS + k * 33 * MS for k in range(20)]  # up to 632 ms
+    ticks = range(T0 + WATCHDOG_NS, T0 + 700 * MS, WATCHDOG_NS)
+    outputs = []
+    for t, kind in sorted([(t, "human") for t in humans] + [(t, "tick") for t in ticks]):
+        res = s.on_human_twist(tw(t, FAST), t) if kind == "human" else s.tick(t)
+        if res.twist is not None:
+            outputs.append((t, res.twist.twist))
+    assert_rate_bounded(outputs)
+    assert all(not v.any() for t, v in outputs if t >= deadline)
+    zero = next(k for k, (_, v) in enumerate(outputs) if not v.any())
+    assert outputs[zero][0] < deadline
+    begin = next(k for k, (t, _) in enumerate(outputs) if t >= deadline - RAMP_NS - WATCHDOG_NS)
+    np.testing.assert_array_equal(outputs[begin - 1][1], FAST)
+    norms = [vector_norm(v[:3]) for _, v in outputs[begin:]]
+    assert norms == sorted(norms, reverse=True)  # human steps go on with the ramp, then zeros
+    assert s.counters["anticipated_stops"] == 1
+    assert s.counters["stale_robot"] == sum(t >= deadline for t in humans)
+
+
+def test_a_human_step_that_could_not_stop_by_the_deadline_ramps_down_instead():
+    s = defaults(mode="passthrough", robot_timeout_s=0.2, human_timeout_s=1.0)
+    deadline = T0 + 200 * MS  # the only robot twist, at T0
+    outputs = {}
+    for k in range(4):  # from rest towards FAST: 0.167, 0.332, 0.497 m/s, then 0.5 due at 104 ms
+        t = T0 + 5 * MS + k * 33 * MS
+        outputs[t] = s.on_human_twist(tw(t, FAST), t)
+    accelerated, blocked = outputs[T0 + 71 * MS], outputs[T0 + 104 * MS]
+    # FAST at 104 ms would need 100 ms + a tick to stop: later than 200 ms. The step ramps down.
+    assert blocked.debug is None
+    assert vector_norm(blocked.twist.twist[:3]) < vector_norm(accelerated.twist.twist[:3])
+    assert s.counters["anticipated_stops"] == 1
+    tail = every_tick(s, T0 + 110 * MS, T0 + 300 * MS)
+    ramp = [(t, o.twist.twist) for t, o in outputs.items()] + tail
+    assert_rate_bounded(ramp)
+    assert all(not v.any() for t, v in ramp if t >= deadline)
+    assert not tail[-1][1].any()
+
+
+def test_a_fresh_human_input_during_the_early_stop_resumes_filtering():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t_h = up_to_speed(s)[-1][0]
+    begin = t_h + 200 * MS - RAMP_NS - WATCHDOG_NS
+    ramp = [(t, s.tick(t).twist.twist) for t in (begin, begin + WATCHDOG_NS)]
+    t = begin + 15 * MS
+    resumed = s.on_human_twist(tw(t, FAST), t)
+    assert resumed.debug is not None  # a real filter step
+    last = ramp[-1][1]
+    assert vector_norm(resumed.twist.twist[:3]) > vector_norm(last[:3])  # ramping up again
+    assert_rate_bounded([(t, resumed.twist.twist)], start=ramp[-1])
+    # The old deadline means nothing now: no dead-man, no hold (the watchdog caught up towards
+    # FAST meanwhile, and ramps for the new input's deadline in time).
+    s.tick(t_h + 200 * MS)
+    assert not s.diagnostics(t_h + 200 * MS).holding_twist
+    assert s.counters["anticipated_stops"] == 2  # the resumed one, and one for the new deadline
+    assert s.counters["deadman_stops"] == 0
+
+
+def test_a_fresh_human_input_after_the_early_stops_zero_resumes_without_a_deadman_stop():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t_h = up_to_speed(s)[-1][0]
+    stop = every_tick(s, t_h + 2 * MS, t_h + 195 * MS)
+    np.testing.assert_array_equal(stop[-1][1], np.zeros(6))
+    t = t_h + 196 * MS
+    out = s.on_human_twist(tw(t, FAST), t)
+    assert out.twist.twist.any()
+    assert s.counters["deadman_stops"] == 0
+    assert not s.diagnostics(t).holding_twist
+
+
+def test_a_fresh_robot_input_during_the_early_stop_resumes_from_the_ramp():
+    s = defaults(mode="passthrough", robot_timeout_s=0.3, human_timeout_s=1.0)
+    t_h = up_to_speed(s)[-1][0]  # FAST from T0 + 150 ms; the robot twist is from T0
+    begin = T0 + 300 * MS - RAMP_NS - WATCHDOG_NS
+    assert s.deadline_ns() == begin
+    ramp = [(t, s.tick(t).twist.twist) for t in range(begin, begin + 3 * WATCHDOG_NS, WATCHDOG_NS)]
+    held = s.on_human_twist(tw(t_h + 50 * MS, FAST), begin + 25 * MS)  # the robot is still due
+    assert held.debug is None
+    assert vector_norm(held.twist.twist[:3]) < vector_norm(ramp[-1][1][:3])
+    t = begin + 30 * MS
+    s.on_robot_twist(tw(t, R), t)
+    resumed = s.on_human_twist(tw(t + MS, FAST), t + MS).twist.twist
+    assert_rate_bounded([(t + MS, resumed)], start=(begin + 25 * MS, held.twist.twist))
+    assert vector_norm(resumed[:3]) > vector_norm(held.twist.twist[:3])
+    assert s.counters["stale_robot"] == 0
+
+
+def test_stale_robot_stop_after_a_stalled_watchdog_ramps_and_the_next_fresh_step_continues():
+    s = defaults(mode="passthrough", robot_timeout_s=0.3, human_timeout_s=1.0)
+    t = T0
+    for k in range(4):  # up to FAST, with the robot twist refreshed at each step
+        t = T0 + k * 40 * MS
+        s.on_robot_twist(tw(t, R), t)
+        s.on_human_twist(tw(t, FAST), t)
+    t += 320 * MS  # no tick ran (a stalled watchdog): the robot twist is stale
+    first = s.on_human_twist(tw(t, FAST), t)
+    assert 0.0 < vector_norm(first.twist.twist[:3]) < 0.5  # the ramp starts at this step
+    assert s.counters["stale_robot"] == 1
+    ramp = [(t, first.twist.twist)]
+    for k in (1, 2, 3):
+        ramp.append((t + k * WATCHDOG_NS, s.tick(t + k * WATCHDOG_NS).twist.twist))
+    assert_rate_bounded(ramp[1:], start=ramp[0])
+    assert ramp[-1][1].any()
+    t_r, last = ramp[-1]
+    s.on_robot_twist(tw(t_r + MS, R), t_r + MS)
+    resumed = s.on_human_twist(tw(t_r + 2 * MS, FAST), t_r + 2 * MS).twist.twist
+    assert vector_norm(resumed[:3] - last[:3]) <= A_LIN * 0.002 * (1 + 1e-12)
+
+
+def test_stale_human_after_motion_and_a_stalled_watchdog_ramps_like_the_deadman():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t = up_to_speed(s)[-1][0]
+    out = s.on_human_twist(tw(t + 10 * MS), t + 300 * MS)  # 290 ms old on arrival, no tick ran
+    assert 0.0 < out.twist.twist[0] < 0.5  # the ramp starts at this step
+    stop = run_out(s, t + 300 * MS)
+    np.testing.assert_array_equal(stop[-1][1], np.zeros(6))
+    assert s.counters["deadman_stops"] == 1
+    assert s.deadline_ns() is None
+
+
+def test_limiter_off_stops_with_one_zero_at_the_deadline_and_never_early():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0, **LIMITER_OFF)
+    t_h = T0 + 40 * MS
+    s.on_human_twist(tw(t_h, FAST), t_h)
+    assert s.deadline_ns() == t_h + 200 * MS
+    assert every_tick(s, t_h + 5 * MS, t_h + 195 * MS) == []
+    stop = every_tick(s, t_h + 200 * MS, t_h + S)
+    assert [t for t, _ in stop] == [t_h + 200 * MS]
+    np.testing.assert_array_equal(stop[0][1], np.zeros(6))
+    assert s.counters["anticipated_stops"] == 0
+
+
+def test_filter_error_stop_ramps_down(monkeypatch):
+    calls = [0]
+
+    class FailsLater:
+        def __init__(self, dof):
+            self.dof = dof
+
+        def step(self, u_h, u_r, grad=None):
+            calls[0] += 1
+            if calls[0] > 4:
+                raise WEFilterError("u_h rejected")
+            return make_filter("passthrough", dof=self.dof).step(u_h, u_r)
+
+        def reset(self):
+            pass
+
+    monkeypatch.setattr("we_filter.session.make_filter", lambda mode, dof, **kw: FailsLater(dof))
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    outputs = up_to_speed(s)
+    t = outputs[-1][0] + 50 * MS
+    outputs.append((t, s.on_human_twist(tw(t, FAST), t).twist.twist))
+    assert s.counters["filter_errors"] == 1
+    outputs += run_out(s, t)
+    assert_rate_bounded(outputs)
+    np.testing.assert_array_equal(outputs[-1][1], np.zeros(6))
+
+
+def test_clock_jump_back_ramps_down_on_the_new_timeline():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    up_to_speed(s)
+    t1 = 5 * S
+    first = s.on_robot_twist(tw(t1, R), t1)
+    np.testing.assert_array_equal(first.twist.twist, FAST)  # no time has passed on the new clock
+    stop = run_out(s, t1)
+    assert_rate_bounded(stop, start=(t1, FAST))
+    np.testing.assert_array_equal(stop[-1][1], np.zeros(6))
+    assert s.counters["clock_jumps"] == 1
+
+
+def test_lowering_a_speed_limit_wins_over_the_rate_limit():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t = up_to_speed(s)[-1][0] + 10 * MS
+    s.reconfigure(s.config.with_changes({"max_linear": 0.1}))
+    out = s.on_human_twist(tw(t, FAST), t)
+    assert vector_norm(out.twist.twist[:3]) <= 0.1
+
+
+def test_a_speed_limit_whose_stop_would_take_too_long_is_refused():
+    with pytest.raises(WEFilterError, match=r"max_linear_accel to at least 13.33"):
+        SessionConfig(max_linear=2.0)
+    assert SessionConfig(max_linear=2.0, max_linear_accel=0.0).max_linear == 2.0
+    with pytest.raises(WEFilterError, match="max_angular_accel"):
+        SessionConfig().with_changes({"max_angular_accel": 1.0})
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    speeds=st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)), min_size=1,
+                    max_size=6),
+    gaps=st.lists(st.integers(5 * MS, 60 * MS), min_size=6, max_size=6),
+    a_lin=st.floats(10 / 3, 50.0),
+    a_ang=st.floats(20 / 3, 100.0),
+    timeout_ms=st.integers(10, 500),
+)  # fmt: skip
+def test_any_motion_stops_within_the_bound_and_never_with_a_forbidden_step(
+    speeds, gaps, a_lin, a_ang, timeout_ms
+):
+    s = defaults(mode="passthrough", robot_timeout_s=10.0, human_timeout_s=timeout_ms / 1e3,
+                 max_linear_accel=a_lin, max_angular_accel=a_ang)  # fmt: skip
+    cfg = s.config
+    outputs, t, t_h = [], T0, None
+    for (lin, ang), gap in zip(speeds, gaps, strict=False):
+        t += gap
+        out = s.on_human_twist(tw(t, [lin * 0.3, -lin * 0.4, 0.0, ang, 0.0, 0.0]), t)
+        for res in (out, s.tick(t + 1)):
+            if res.twist is not None:
+                outputs.append((t if res is out else t + 1, res.twist.twist))
+        t += 1
+        t_h = t - 1  # every input is fresh (stamped on arrival, in order)
+    tail = run_out(s, t)
+    assert_rate_bounded(outputs + tail, a_lin, a_ang)
+    assert not tail or not tail[-1][1].any()
+    if t_h is not None:
+        deadline = t_h + round(cfg.human_timeout_s * S)
+        assert all(not v.any() for tt, v in outputs + tail if tt >= deadline)
+
+
+_input = st.tuples(
+    st.sampled_from(["human", "robot", "both"]),
+    st.integers(1 * MS, 150 * MS),  # time since the previous input
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    inputs=st.lists(_input, min_size=1, max_size=25),
+    a_lin=st.floats(10 / 3, 50.0),
+    a_ang=st.floats(20 / 3, 100.0),
+    human_ms=st.integers(10, 500),
+    robot_ms=st.integers(10, 500),
+    phase=st.integers(0, WATCHDOG_NS - 1),
+)  # fmt: skip
+def test_no_non_zero_command_outlives_the_human_or_the_robot_deadline(
+    inputs, a_lin, a_ang, human_ms, robot_ms, phase
+):
+    s = FilterSession(SessionConfig.from_parameters({
+        "mode": "passthrough", "human_timeout_s": human_ms / 1e3, "robot_timeout_s": robot_ms / 1e3,
+        "max_linear_accel": a_lin, "max_angular_accel": a_ang}))  # fmt: skip
+    events, t = [], T0
+    for kind, gap, lin, ang in inputs:
+        t += gap
+        events.append((t, kind, [lin * 0.4, -lin * 0.3, 0.1 * lin, ang, -0.5 * ang, 0.0]))
+    end = t + S
+    events += [(tick, "tick", None) for tick in range(T0 + phase, end, WATCHDOG_NS)]
+    outputs, last = [], {"human": None, "robot": None}
+    for t, kind, vec in sorted(events, key=lambda e: (e[0], e[1] == "tick")):
+        if kind in ("robot", "both"):
+            s.on_robot_twist(tw(t, R), t)
+            last["robot"] = t
+        if kind in ("human", "both"):
+            last["human"] = t
+            res = s.on_human_twist(tw(t, vec), t)
+        elif kind == "tick":
+            res = s.tick(t)
+        else:
+            continue
+        if res.twist is not None:
+            outputs.append((t, res.twist.twist))
+            if res.twist.twist.any():  # a fresh human and robot input, due after this output
+                assert last["human"] is not None
+                assert last["robot"] is not None
+                assert t < last["human"] + human_ms * MS
+                assert t < last["robot"] + robot_ms * MS
+    assert_rate_bounded(outputs, a_lin, a_ang)
+    assert not outputs or not outputs[-1][1].any()
+
+
+# ---------------------------------------------------------------- extreme values
+
+_huge = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.sampled_from([1e308, -1e308, 1.7976931348623157e308, 5e-324, -5e-324, 3.37e307]),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    steps=st.lists(st.tuples(st.lists(_huge, min_size=6, max_size=6),
+                             st.lists(_huge, min_size=6, max_size=6)), min_size=1, max_size=5),
+    mode=st.sampled_from(["we", "mda", "ocip_robot", "passthrough"]),
+    limiter=st.booleans(),
+    tiny=st.booleans(),
+)  # fmt: skip
+def test_extreme_inputs_give_bounded_commands_finite_debug_and_no_warnings(
+    steps, mode, limiter, tiny
+):
+    limits = {"max_linear": 1e-16, "max_angular": 1e-16} if tiny else {}
+    params = {"mode": mode, **limits, **({} if limiter else LIMITER_OFF)}
+    s = FilterSession(SessionConfig.from_parameters(params))
+    cfg, t = s.config, T0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for h, r in steps:
+            t += 33 * MS
+            s.on_robot_twist(tw(t, r), t)
+            out = s.on_human_twist(tw(t, h), t)
+            v = out.twist.twist
+            assert np.isfinite(v).all()
+            assert vector_norm(v[:3]) <= cfg.max_linear
+            assert vector_norm(v[3:]) <= cfg.max_angular
+            if out.debug is not None:
+                assert all(np.isfinite(x).all() for x in (out.debug.e_r, out.debug.e_c,
+                                                          out.debug.effort))  # fmt: skip
+        run_out(s, t)
+
+
+def test_debug_beyond_the_float_range_is_saturated_counted_and_logged():
+    s = session(mode="we")
+    huge = np.array([1e308, -1e308, 1e308, 1.7e308, 1e308, 1.7e308])
+    s.on_robot_twist(tw(T0, -huge), T0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = s.on_human_twist(tw(T0 + MS, huge), T0 + MS)
+    assert np.isfinite(out.debug.data()).all()
+    assert out.debug.effort.min() == -np.finfo(np.float64).max
+    assert s.counters["debug_saturated"] == 1
+    assert out.events[0].level == "warn"
+    assert "saturated" in out.events[0].message
+
+
+def test_the_watchdog_catches_up_to_an_output_the_limiter_held_back():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t_h = up_to_speed(s)[-1][0]
+    t = t_h + 5 * MS
+    held = s.on_human_twist(tw(t, np.zeros(6)), t).twist.twist  # the operator lets go
+    assert held.any()  # one step of a·dt only
+    ticks = every_tick(s, t + 1 * MS, t + 150 * MS)
+    commands = [v for _, v in ticks]
+    assert_rate_bounded(ticks, start=(t, held))
+    np.testing.assert_array_equal(commands[-1], np.zeros(6))  # zero long before the dead-man
+    first_zero = next(k for k, (_, v) in enumerate(ticks) if not v.any())
+    assert ticks[first_zero][0] - t <= RAMP_NS + 2 * WATCHDOG_NS
+    assert s.counters["deadman_stops"] == 0

@@ -1,4 +1,4 @@
-"""we_filter_node through rclpy (the in-memory double here, real rclpy in the ROS 2 image).
+"""we_filter_node on real rclpy (the fixtures of we_common.testing).
 
 The node runs on simulated time driven by the ``sim_clock`` fixture, so timeouts are exact and no
 assertion depends on wall-clock speed.
@@ -6,6 +6,7 @@ assertion depends on wall-clock speed.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -26,6 +27,8 @@ T0 = 100.0  # s of simulated time at the start of each test
 FRAME = "panda_link0"
 H = [0.1, -0.05, 0.02, 0.2, -0.1, 0.05]
 R = [0.08, 0.04, 0.02, 0.1, 0.1, -0.05]
+# Tests written before the output limiter keep it off where it would change their assertions.
+LIMITER_OFF = {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
 
 
 def stamp(seconds: float) -> Time:
@@ -233,6 +236,26 @@ def test_frame_mismatch_is_refused_with_a_logged_error(rig, capfd):
     assert "frame_id 'world' differs from the expected 'panda_link0'" in capfd.readouterr().err
 
 
+def test_a_warning_then_an_error_are_both_logged_and_publish_nothing(rig, capfd):
+    # On real rclpy one logger call site may not change severity: a single call site for both
+    # levels raised on the second event, and the callback's fallback published a zero twist.
+    r = rig(mode="passthrough")
+    r.robot()
+    r.settle()
+    r.human(vec=[math.nan, 0, 0, 0, 0, 0])
+    assert r.spin_until(lambda: r.node.session.counters["dropped_nonfinite"] == 1)
+    r.human(frame="world")
+    assert r.spin_until(lambda: r.node.session.counters["frame_refused"] == 1)
+    r.settle()
+    assert r.twists == []
+    lines = capfd.readouterr().err.splitlines()
+    assert any(line.startswith("[WARN]") and "dropped human twist input" in line for line in lines)
+    assert any(
+        line.startswith("[ERROR]") and "frame_id 'world' differs" in line for line in lines
+    ), lines
+    assert not any("internal error" in line for line in lines), lines
+
+
 def test_output_is_clamped_to_the_limits(rig):
     r = rig(mode="passthrough", max_linear=0.05, max_angular=0.1)
     r.robot()
@@ -279,7 +302,7 @@ def test_valid_parameter_change_applies_to_the_session(rig):
 
 
 def test_changing_the_mode_resets_the_filter_state(rig):
-    r = rig(mode="we")
+    r = rig(mode="we", **LIMITER_OFF)  # the 3x step would be rate limited
     ref = make_filter("we", dof=6)
     r.robot()
     r.settle()
@@ -296,7 +319,7 @@ def test_changing_the_mode_resets_the_filter_state(rig):
 
 
 def test_reset_service_resets_the_filter_state(rig, make_node):
-    r = rig(mode="we")
+    r = rig(mode="we", **LIMITER_OFF)  # the 3x step would be rate limited
     r.robot()
     r.settle()
     r.human()
@@ -356,3 +379,78 @@ def test_diagnostics_are_published_every_second(rig):
     assert values["mode"] == "mda"
     assert values["twist_steps"] == "1"
     assert "acceptance_ratio" in values
+
+
+# ---------------------------------------------------------------- output limiter (on by default)
+
+
+def test_default_limiter_ramps_a_deadman_stop_to_zero_by_the_deadline_then_holds(rig):
+    from we_filter.limiter import MAX_STEP_S
+    from we_filter.parameters import SessionConfig
+    from we_filter.session import WATCHDOG_PERIOD_S
+
+    cfg = SessionConfig()
+    a_lin, a_ang = cfg.max_linear_accel, cfg.max_angular_accel
+    fast = [cfg.max_linear, 0.0, 0.0, 0.0, 0.0, cfg.max_angular]  # the largest allowed speeds
+    r = rig(mode="passthrough", robot_timeout_s=5.0)
+    r.robot()
+    r.settle()
+    for _ in range(4):  # from rest the limiter needs four 50 ms steps to reach full speed
+        r.human(vec=fast)
+        r.wait_twists(len(r.twists) + 1)
+        r.advance(0.05)  # the watchdog may catch up towards the step's output in between
+    r.settle()
+    assert as_vec(r.twists[-1]) == fast
+    at_speed = len(r.twists)
+    last_human = r.now - 0.05
+    deadline = last_human + cfg.human_timeout_s
+    begin = deadline - cfg.stop_ramp_bound_s - WATCHDOG_PERIOD_S  # the early stop's latest start
+    r.advance(begin - 0.005 - r.now)
+    r.settle()
+    assert len(r.twists) == at_speed  # nothing before the ramp must begin
+    r.advance(0.0055)  # the first tick at or after the begin time
+    got = r.wait_twists(at_speed + 1)
+    while got[-1] != [0.0] * 6 and len(got) < 40:
+        r.advance(WATCHDOG_PERIOD_S)
+        got = r.wait_twists(len(got) + 1)
+    r.advance(deadline - r.now + 0.01)  # the dead-man commits at the deadline
+    r.advance(0.1)
+    r.settle()
+    ramp = r.twists[at_speed - 1 :]
+    assert len(r.twists) == len(got)  # one zero, then it holds
+    assert as_vec(ramp[-1]) == [0.0] * 6
+    assert len(ramp) > 3
+    for prev, cur in itertools.pairwise(ramp):
+        dt = min((to_ns(cur.header.stamp) - to_ns(prev.header.stamp)) / 1e9, MAX_STEP_S)
+        step = np.subtract(as_vec(cur), as_vec(prev))
+        assert np.linalg.norm(step[:3]) <= a_lin * dt * (1 + 1e-9)
+        assert np.linalg.norm(step[3:]) <= a_ang * dt * (1 + 1e-9)
+        assert np.linalg.norm(as_vec(cur)[:3]) <= np.linalg.norm(as_vec(prev)[:3])
+    assert to_ns(ramp[1].header.stamp) >= round(begin * 1e9)
+    assert to_ns(ramp[-1].header.stamp) <= round(deadline * 1e9)
+
+
+def test_empty_frame_default_takes_the_first_frame_seen(rig):
+    r = rig(mode="passthrough", **LIMITER_OFF)
+    r.robot(frame="base_link")  # a UR or Kinova arm
+    r.settle()
+    r.human(frame="base_link")
+    (got,) = r.wait_twists(1)
+    assert got == H
+    assert r.twists[0].header.frame_id == "base_link"
+
+
+def test_a_speed_limit_without_a_fast_enough_stop_is_refused(rig):
+    r = rig(mode="passthrough")
+    (result,) = r.node.set_parameters([Parameter("max_linear", value=2.0)])
+    assert not result.successful
+    assert "max_linear_accel to at least 13.33" in result.reason
+    assert r.node.session.config.max_linear == 0.5
+
+
+def test_main_reports_malformed_ros_arguments_in_one_line(capfd):
+    status = main(["we_filter_node", "--ros-args", "-p", "no_separator"])
+    err = capfd.readouterr().err
+    assert status == 2
+    assert "we_filter: cannot start" in err
+    assert "Traceback" not in err

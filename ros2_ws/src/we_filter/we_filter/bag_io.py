@@ -13,8 +13,16 @@ Reuse (e.g. for recorded evaluation episodes)::
     for rec in read_bag(in_dir, {"/teleop/human_twist": TWIST_STAMPED}):
         plain = twist_from_twist_stamped(rec.msg)
 
-Every failure (missing or corrupt bag, topic of the wrong type, existing output) raises
-:class:`~we_filter.errors.WEFilterError`; a :class:`BagWriter` that fails leaves nothing behind.
+Nothing is lost silently. :func:`read_bag` first runs :func:`verify_bag`: every storage file is
+read by :mod:`we_filter.bag_integrity` (not by rosbags), each CRC it holds is checked and each
+topic's message count must equal metadata.yaml's; at the end of the messages the count rosbags
+delivered must equal it too. The mcap files :class:`BagWriter` writes carry chunk, data section
+and summary CRCs (rosbags 0.10.9 writes them as 0; the writer fills them in before the bag is moved
+into place). sqlite3 storage has no checksums: only its counts and SQLite's own structure check.
+
+Every failure (missing, corrupt or inconsistent bag, topic of the wrong type, existing or
+unwritable output, full disk) raises :class:`~we_filter.errors.WEFilterError`; a
+:class:`BagWriter` that fails, or is interrupted, leaves nothing behind.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ import contextlib
 import os
 import shutil
 import tempfile
+from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +42,7 @@ import numpy as np
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from we_filter.bag_integrity import StorageScan, scan_mcap, scan_sqlite3, seal_mcap
 from we_filter.errors import WEFilterError
 from we_filter.messages import MessageBuilder
 from we_filter.session import DiagnosticsReport, FilterDebug
@@ -44,7 +54,9 @@ __all__ = [
     "FLOAT64_MULTI_ARRAY",
     "TWIST",
     "TWIST_STAMPED",
+    "LATEST_STAMP_NS",
     "TYPESTORE",
+    "BagIntegrity",
     "BagRecord",
     "BagWriter",
     "bag_topics",
@@ -56,6 +68,7 @@ __all__ = [
     "time_msg",
     "twist_msg",
     "twist_stamped_msg",
+    "verify_bag",
 ]
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -65,6 +78,8 @@ TWIST = "geometry_msgs/msg/Twist"
 FLOAT64 = "std_msgs/msg/Float64"
 FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
 DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
+# builtin_interfaces/Time has int32 seconds: nothing after 2038-01-19T03:14:07Z fits in a stamp.
+LATEST_STAMP_NS = (2**31 - 1) * 1_000_000_000 + 999_999_999
 
 _BUILD = MessageBuilder(
     TYPESTORE.types.__getitem__,
@@ -135,6 +150,67 @@ def _open_reader(path: Path) -> Reader:
     return reader
 
 
+def _metadata_counts(reader: Reader) -> Counter[str]:
+    counts: Counter[str] = Counter()
+    for conn in reader.connections:
+        counts[conn.topic] += conn.msgcount
+    return counts
+
+
+@dataclass(frozen=True, slots=True)
+class BagIntegrity:
+    """What :func:`verify_bag` checked in a bag: its storage, the messages of each topic (counted
+    in the storage files), the checks made and those the storage gives no means for."""
+
+    storage: str
+    message_counts: dict[str, int]
+    verified: tuple[str, ...]
+    unverified: tuple[str, ...]
+
+
+def verify_bag(path: str | os.PathLike[str]) -> BagIntegrity:
+    """Check the bag's storage files against their own checksums and metadata.yaml's counts.
+
+    A topic whose count in the files differs from metadata.yaml's, a bad CRC, a broken structure,
+    or mcap chunks that rosbags' reader would skip (log time 0) raise naming the topic and both
+    counts, or the file and byte.
+    """
+    path = Path(path)
+    reader = _open_reader(path)
+    try:
+        storage = str(reader.metadata["storage_identifier"])
+        expected = _metadata_counts(reader)
+        files = list(reader.paths)
+        whole_file_compression = reader.compression_mode == "file"
+    finally:
+        reader.close()
+    checked = f"message counts of {len(expected)} topic(s) against metadata.yaml"
+    if whole_file_compression:
+        # Each file is compressed whole; only the count of what rosbags reads is compared.
+        return BagIntegrity(storage, dict(expected), (), ("storage files (compressed whole)",))
+    scanner = scan_mcap if storage == "mcap" else scan_sqlite3
+    scans: list[tuple[str, StorageScan]] = [(f.name, scanner(f)) for f in files]
+    counts: Counter[str] = Counter()
+    for _name, scan in scans:
+        counts.update(scan.counts)
+    for topic in sorted(set(expected) | set(counts)):
+        if expected[topic] != counts[topic]:
+            raise WEFilterError(
+                f"bag {str(path)!r}: metadata.yaml counts {expected[topic]} message(s) on "
+                f"{topic!r}, the {storage} storage holds {counts[topic]}"
+            )
+    lost = sum(scan.messages_in_zero_chunks for _name, scan in scans)
+    if lost:
+        raise WEFilterError(
+            f"bag {str(path)!r}: {lost} message(s) are in mcap chunks that start at log time 0, "
+            "which the rosbags reader skips; they would be lost"
+        )
+    prefix = (lambda name: f"{name}: ") if len(scans) > 1 else (lambda name: "")
+    verified = [checked] + [prefix(n) + v for n, scan in scans for v in scan.verified]
+    unverified = [prefix(n) + u for n, scan in scans for u in scan.unverified]
+    return BagIntegrity(storage, dict(counts), tuple(verified), tuple(unverified))
+
+
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
     """Topic name to message type of the bag at ``path``."""
     reader = _open_reader(Path(path))
@@ -149,15 +225,23 @@ def read_bag(
     topics: Mapping[str, str | tuple[str, ...]],
     *,
     required: Sequence[str] = (),
+    deserialize: bool = True,
+    verify: bool = True,
 ) -> Iterator[BagRecord]:
     """The messages of ``topics`` (name to accepted type or types) in recorded order.
 
-    A topic in ``required`` that is absent, or any listed topic recorded with another type, raises
-    before the first message; a corrupt message raises when it is reached.
+    First :func:`verify_bag` (unless ``verify`` is false: the caller ran it). A topic in
+    ``required`` that is absent, or any listed topic recorded with another type, raises before the
+    first message; a corrupt message raises when it is reached, and a topic of which rosbags
+    delivered another number of messages than metadata.yaml counts raises after the last one. With
+    ``deserialize=False`` each record's ``msg`` is the stored CDR bytes (a player republishes them).
     """
     path = Path(path)
+    if verify:
+        verify_bag(path)
     reader = _open_reader(path)
     try:
+        expected = _metadata_counts(reader)
         present = {c.topic: c.msgtype for c in reader.connections}
         missing = [t for t in required if t not in present]
         if missing:
@@ -179,20 +263,34 @@ def read_bag(
         if not wanted:
             return
         stream = reader.messages(connections=wanted)
+        delivered: Counter[str] = Counter()
         while True:
             try:
                 item = next(stream, None)
                 if item is None:
+                    _check_delivered(path, {c.topic for c in wanted}, expected, delivered)
                     return
                 conn, log_time, raw = item
-                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype) if deserialize else bytes(raw)
             except WEFilterError:
                 raise
             except Exception as err:  # corrupt chunk or message: rosbags/struct/zstd errors
                 raise WEFilterError(f"bag {str(path)!r} is corrupt: {err}") from err
+            delivered[conn.topic] += 1
             yield BagRecord(conn.topic, conn.msgtype, int(log_time), msg)
     finally:
         reader.close()
+
+
+def _check_delivered(
+    path: Path, topics: set[str], expected: Counter[str], delivered: Counter[str]
+) -> None:
+    for topic in sorted(topics):
+        if delivered[topic] != expected[topic]:
+            raise WEFilterError(
+                f"bag {str(path)!r}: read {delivered[topic]} message(s) on {topic!r}, "
+                f"metadata.yaml counts {expected[topic]}"
+            )
 
 
 # ---------------------------------------------------------------------- writing
@@ -230,23 +328,56 @@ class BagWriter:
         parent = self.path.parent
         if not parent.is_dir():
             raise WEFilterError(f"directory {str(parent)!r} of the output bag does not exist")
-        self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
+        try:
+            self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
+        except OSError as err:  # not writable, /proc, read-only file system, full disk
+            raise WEFilterError(
+                f"cannot create output bag {str(self.path)!r} in {str(parent)!r}: "
+                f"{err.strerror or err}"
+            ) from err
         try:
             self._writer = Writer(
                 self._tmpdir / self.path.name, version=9, storage_plugin=self._plugin
             )
             self._writer.open()
             for topic, msgtype in self._topics.items():
-                self._connections[topic] = self._writer.add_connection(
-                    topic, msgtype, typestore=TYPESTORE
-                )
-        except Exception:
+                self._connect(topic, msgtype)
+        except Exception as err:
             self._discard()
-            raise
+            if isinstance(err, WEFilterError):
+                raise
+            raise WEFilterError(f"cannot create output bag {str(self.path)!r}: {err}") from err
         return self
+
+    def _connect(self, topic: str, msgtype: str) -> None:
+        assert self._writer is not None
+        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Declare one more topic, also inside the ``with`` block (a recorder discovers topics
+        while it runs); an unknown type or a topic declared already raises."""
+        if msgtype not in TYPESTORE.types:
+            raise WEFilterError(f"message type {msgtype} of topic {topic!r} is not a Jazzy type")
+        if topic in self._topics:
+            raise WEFilterError(f"topic {topic!r} is declared already ({self._topics[topic]})")
+        if self._writer is not None:
+            self._connect(topic, msgtype)
+        self._topics[topic] = msgtype
+        self.counts[topic] = 0
 
     def write(self, topic: str, log_time_ns: int, msg: Any) -> None:
         """Serialise ``msg`` (a typestore message) onto ``topic`` at ``log_time_ns``."""
+        msgtype = self._topics.get(topic)
+        try:
+            data = TYPESTORE.serialize_cdr(msg, msgtype) if msgtype is not None else b""
+        except Exception as err:  # struct.error for a stamp past 2038, others for a bad field
+            raise WEFilterError(
+                f"cannot serialise a {msgtype} for {topic!r} at log time {log_time_ns}: {err}"
+            ) from err
+        self.write_raw(topic, log_time_ns, data)
+
+    def write_raw(self, topic: str, log_time_ns: int, data: bytes) -> None:
+        """Write ``data`` (CDR bytes of the topic's type, as received) onto ``topic``."""
         if self._writer is None:
             raise WEFilterError("BagWriter.write outside its with block")
         conn = self._connections.get(topic)
@@ -257,7 +388,12 @@ class BagWriter:
             # rosbags' mcap reader skips every chunk whose first message has log time 0, so such
             # a bag would read back silently empty; ros2 bag record never writes one.
             raise WEFilterError(f"log time must be positive (ns), got {log_time_ns}")
-        self._writer.write(conn, int(log_time_ns), TYPESTORE.serialize_cdr(msg, conn.msgtype))
+        try:
+            self._writer.write(conn, int(log_time_ns), data)
+        except Exception as err:  # OSError (a full disk) from mcap, sqlite3.Error from sqlite3
+            raise WEFilterError(
+                f"cannot write output bag {str(self.path)!r}: {_reason(err)}"
+            ) from err
         self.counts[topic] += 1
 
     def __exit__(
@@ -274,19 +410,39 @@ class BagWriter:
         try:
             self._writer.close()
             self._writer = None
-            os.rename(self._tmpdir / self.path.name, self.path)
+            staged = self._tmpdir / self.path.name
+            if self._plugin == StoragePlugin.MCAP:
+                for data_file in sorted(staged.glob("*.mcap")):
+                    seal_mcap(data_file)
+            os.rename(staged, self.path)
         except Exception as err:
             self._discard()
-            raise WEFilterError(f"cannot finish output bag {str(self.path)!r}: {err}") from err
+            raise WEFilterError(
+                f"cannot finish output bag {str(self.path)!r}: {_reason(err)}"
+            ) from err
         self._tmpdir.rmdir()
         self._tmpdir = None
 
     def _discard(self) -> None:
+        """Remove the temporary directory (also on KeyboardInterrupt or a signal's exception)."""
         writer, self._writer = self._writer, None
         if writer is not None and writer.storage is not None:
             # Already failing: the partial bag is deleted below anyway.
             with contextlib.suppress(Exception):
                 writer.close()
+            # A close that failed half-way (a full disk) leaves rosbags' file open: an open file
+            # keeps its space allocated and its file system busy (no umount) until collected.
+            for handle in (
+                getattr(writer.storage, "bio", None),
+                getattr(writer.storage, "conn", None),
+            ):
+                with contextlib.suppress(Exception):
+                    if handle is not None:
+                        handle.close()
         if self._tmpdir is not None:
             shutil.rmtree(self._tmpdir, ignore_errors=True)
             self._tmpdir = None
+
+
+def _reason(err: BaseException) -> str:
+    return err.strerror if isinstance(err, OSError) and err.strerror else str(err)

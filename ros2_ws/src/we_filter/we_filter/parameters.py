@@ -4,8 +4,10 @@ Each :class:`ParameterSpec` gives a parameter's name, ROS type, default, range a
 turns the specs into ``rcl_interfaces/ParameterDescriptor`` declarations; the replay tool checks its
 ``-p NAME:=VALUE`` arguments with :func:`check_parameter`, which applies the same type and range
 rules as rclpy Jazzy (a DOUBLE refuses an int, range endpoints pass with relative tolerance 1e-6).
-:class:`SessionConfig` is the frozen result; the session's constructor validates it further by
-building the filters (``we_filter.factory.make_filter``).
+:class:`SessionConfig` is the frozen result. Beyond each value's own range it refuses a pair of
+speed and acceleration limits whose stop ramp (``max_linear / max_linear_accel``, likewise
+angular) would exceed :data:`~we_filter.limiter.MAX_STOP_RAMP_S`; the session's constructor
+validates it further by building the filters (``we_filter.factory.make_filter``).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import Any
 from we_filter.core import DEFAULT_TOLERANCE
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES
+from we_filter.limiter import MAX_STOP_RAMP_S, RateLimits
 
 __all__ = [
     "NODE_MODES",
@@ -101,14 +104,16 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "robot_timeout_s",
         "double",
         0.2,
-        "A robot twist (or gripper) input older than this (s) is stale: the output is zero.",
+        "A robot twist (or gripper) input this old (s) is stale: the output is zero by then (the "
+        "twist's ramp at the max_*_accel rates begins early enough to end there).",
         (0.01, 10.0),
     ),
     ParameterSpec(
         "human_timeout_s",
         "double",
         0.2,
-        "Dead-man: a human input older than this (s) stops the arm with one zero and holds.",
+        "Dead-man: when a human input is this old (s) the arm has stopped (a ramp at the "
+        "max_*_accel rates that ends there, one zero with them off) and the node holds.",
         (0.01, 10.0),
     ),
     ParameterSpec(
@@ -133,9 +138,26 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         (0.0, 1.0),
     ),
     ParameterSpec(
+        "max_linear_accel",
+        "double",
+        5.0,
+        "Limit on the rate of change of the output linear velocity (m/s^2): per step, the norm "
+        "of the change is at most this times the time since the previous command (direction of "
+        "the change kept); every stop ramps down at this rate. 0: off.",
+        (0.0, 50.0),
+    ),
+    ParameterSpec(
+        "max_angular_accel",
+        "double",
+        10.0,
+        "Limit on the rate of change of the output angular velocity (rad/s^2), as "
+        "max_linear_accel. 0: off.",
+        (0.0, 100.0),
+    ),
+    ParameterSpec(
         "frame_id",
         "string",
-        "panda_link0",
+        "",
         "Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: "
         "take the first frame seen.",
     ),
@@ -207,6 +229,9 @@ def check_parameter(name: str, value: Any) -> Any:
 class SessionConfig:
     """The node's parameter values, checked against :data:`PARAMETERS` on construction.
 
+    Also refused (:class:`WEFilterError`): a rate limit under which the stop from the largest
+    allowed speed would take longer than :data:`~we_filter.limiter.MAX_STOP_RAMP_S`.
+
     Built directly, ``mode`` may be any of :data:`SESSION_MODES` (``we_filter.factory.MODES``);
     :meth:`from_parameters` and :meth:`with_changes`, which the node and the replay use, accept
     only :data:`NODE_MODES`.
@@ -222,6 +247,8 @@ class SessionConfig:
     max_linear: float = _SPECS["max_linear"].default
     max_angular: float = _SPECS["max_angular"].default
     max_gripper: float = _SPECS["max_gripper"].default
+    max_linear_accel: float = _SPECS["max_linear_accel"].default
+    max_angular_accel: float = _SPECS["max_angular_accel"].default
     frame_id: str = _SPECS["frame_id"].default
     output_stamp: str = _SPECS["output_stamp"].default
     human_input_stamped: bool = _SPECS["human_input_stamped"].default
@@ -232,6 +259,17 @@ class SessionConfig:
             if f.name == "mode" and self.mode in SESSION_MODES:
                 continue  # the library may run every filter; the node's check is stricter
             check_parameter(f.name, getattr(self, f.name))
+        for speed, accel, unit, accel_unit in (
+            ("max_linear", "max_linear_accel", "m/s", "m/s^2"),
+            ("max_angular", "max_angular_accel", "rad/s", "rad/s^2"),
+        ):
+            v, a = getattr(self, speed), getattr(self, accel)
+            if a > 0.0 and v > a * MAX_STOP_RAMP_S * (1.0 + _RANGE_REL_TOL):
+                raise WEFilterError(
+                    f"a stop from {speed} = {v!r} {unit} at {accel} = {a!r} {accel_unit} would "
+                    f"take {v / a:.3g} s, more than {MAX_STOP_RAMP_S} s: raise {accel} to at least "
+                    f"{v / MAX_STOP_RAMP_S:.4g}, lower {speed}, or set {accel} to 0.0 (no limit)"
+                )
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any]) -> SessionConfig:
@@ -255,6 +293,17 @@ class SessionConfig:
         """The parameters that define the filters; changing any of them resets the state."""
         return {"mode": self.mode, "m_r": self.m_r, "m_h": self.m_h, "e_bound": self.e_bound,
                 "tolerance": self.tolerance}  # fmt: skip
+
+    @property
+    def rate_limits(self) -> RateLimits:
+        """The output limiter's limits (``max_linear_accel``, ``max_angular_accel``)."""
+        return RateLimits(self.max_linear_accel, self.max_angular_accel)
+
+    @property
+    def stop_ramp_bound_s(self) -> float:
+        """Longest stop ramp (s) these limits allow: from ``max_linear`` and ``max_angular`` to
+        zero, at most :data:`~we_filter.limiter.MAX_STOP_RAMP_S`; 0 with the limiter off."""
+        return self.rate_limits.stop_time_s([self.max_linear, 0.0, 0.0, self.max_angular, 0.0, 0.0])
 
     def as_parameters(self) -> dict[str, Any]:
         """Parameter name to value, in :data:`PARAMETERS` order."""

@@ -16,17 +16,36 @@ finishes with the zero command the node would send.
 The outputs (``filtered_twist``, ``filtered_gripper``, ``filter_debug``, ``/diagnostics``) are
 written, stamped with the recorded time, into a new rosbag2 mcap bag with Jazzy types. Parameters
 are checked as the node checks them (exact types: ``1.0`` for a double); remapping follows ROS
-rules (``__ns:=``, ``__node:=``, ``[node:]FROM:=TO`` on expanded names). Exit status: 0 on
-success, 1 when the bag or a parameter is refused (message on stderr, no output bag), 2 for a
-usage error.
+rules (``__ns:=``, ``__node:=``, ``[node:]FROM:=TO`` on expanded names).
+
+Before anything is written the input bag is verified (:func:`~we_filter.bag_io.verify_bag`: the
+storage's own CRCs and counts against metadata.yaml), and after the last message the number of
+messages read must equal metadata.yaml's: a bag that reads incomplete is refused, never replayed
+in part. A replay in which a channel with human input made no filter step (every input refused,
+say a bag in another frame) is refused as well, naming the counters.
+
+Exit status (on any status but 0 no output bag exists, nor any temporary directory, and stderr
+ends with one line saying why):
+
+* 0: the output bag is written;
+* 1: refused: the input bag (missing, corrupt, inconsistent counts, a log time past 2038), a
+  parameter, or the output (exists, cannot be created or written, full disk);
+* 2: usage error;
+* 3: nothing filtered: a channel with human input made no filter step (every input refused,
+  counted by reason), or the bag holds no human input;
+* 128 + N: interrupted by signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import datetime
 import re
+import signal
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections import Counter, defaultdict
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,14 +56,17 @@ from we_filter.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
+    LATEST_STAMP_NS,
     TWIST,
     TWIST_STAMPED,
+    BagIntegrity,
     BagWriter,
     debug_msg,
     diagnostics_msg,
     float64_msg,
     read_bag,
     twist_stamped_msg,
+    verify_bag,
 )
 from we_filter.errors import WEFilterError
 from we_filter.parameters import SessionConfig
@@ -58,6 +80,9 @@ from we_filter.stamped import (
 
 __all__ = [
     "DEFAULT_NAMESPACE",
+    "EXIT_NOTHING_FILTERED",
+    "EXIT_REFUSED",
+    "EXIT_USAGE",
     "NODE_NAME",
     "ReplayOptions",
     "ReplayResult",
@@ -87,6 +112,22 @@ OUTPUT_TOPICS = {
 _FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 # Accepted and ignored: the replay's clock is always the recorded time.
 _IGNORED_PARAMETERS = ("use_sim_time",)
+EXIT_REFUSED, EXIT_USAGE, EXIT_NOTHING_FILTERED = 1, 2, 3
+_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# The session counters that mean "this input message was dropped", with the reason to tell.
+_REFUSALS = {
+    "frame_refused": "frame",
+    "dropped_nonfinite": "non-finite values",
+    "dropped_out_of_order": "stamps older than the previous one",
+    "dropped_future_stamp": "stamps ahead of the recorded clock by more than the timeout",
+    "stale_human": "older than human_timeout_s on arrival",
+    "clock_jumps": "the recorded clock jumped back",
+}
+# channel -> (human input, robot input, counter of its filter steps)
+_CHANNELS = {
+    "twist": ("human_twist", "robot_twist", "twist_steps"),
+    "gripper": ("human_gripper", "robot_gripper", "gripper_steps"),
+}
 
 
 @dataclass
@@ -228,11 +269,120 @@ def _converter(role: str, msgtype: str) -> Callable[[Any, int], Any]:
 
 @dataclass
 class ReplayResult:
-    """Counts of what a replay wrote and the session's counters at the end."""
+    """Counts of what a replay wrote, the session's counters at the end, the input messages read
+    and refused (per input topic), and what the input bag's verification checked."""
 
     written: dict[str, int]
     counters: dict[str, int]
     inputs: int
+    refused: dict[str, int] = field(default_factory=dict)
+    integrity: BagIntegrity | None = None
+
+
+class _NothingFilteredError(WEFilterError):
+    """The replay ran, but a channel with human input made no filter step: exit status 3."""
+
+
+class _Interrupted(BaseException):
+    """SIGINT, SIGTERM or SIGHUP, raised in the main thread so that the writer cleans up."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@dataclass
+class _InputTally:
+    """Per input (role): messages received, refused by session counter; frames of refused twists."""
+
+    received: Counter[str] = field(default_factory=Counter)
+    refused: defaultdict[str, Counter[str]] = field(default_factory=lambda: defaultdict(Counter))
+    frames: defaultdict[str, Counter[str]] = field(default_factory=lambda: defaultdict(Counter))
+
+    def add(
+        self, role: str, before: Mapping[str, int], after: Mapping[str, int], frame: str
+    ) -> None:
+        self.received[role] += 1
+        for name in _REFUSALS:
+            if after[name] > before[name]:
+                self.refused[role][name] += 1
+                if name == "frame_refused":
+                    self.frames[role][frame] += 1
+                return
+
+    def nothing_filtered(
+        self, counters: Mapping[str, int], expected_frame: str, topic_of: Mapping[str, str]
+    ) -> str | None:
+        """Why the replay filtered nothing, or None: a channel with human input and no step, or
+        no human input at all."""
+        problems = [
+            self._explain(channel, counters, expected_frame, topic_of)
+            for channel, (human, _robot, steps) in _CHANNELS.items()
+            if self.received[human] and not counters[steps]
+        ]
+        if not problems and not any(counters[steps] for _h, _r, steps in _CHANNELS.values()):
+            held = ", ".join(f"{topic_of[r]} {self.received[r]}" for r in topic_of)
+            problems.append(f"no filter step: the bag holds no human input (messages: {held})")
+        return "; ".join(problems) or None
+
+    def _explain(
+        self,
+        channel: str,
+        counters: Mapping[str, int],
+        expected_frame: str,
+        topic_of: Mapping[str, str],
+    ) -> str:
+        human, robot, _steps = _CHANNELS[channel]
+        roles = [r for r in (human, robot) if r in topic_of]
+        merged: Counter[str] = Counter()
+        for role in roles:
+            merged.update(self.refused[role])
+        reasons = [
+            self._frame_reason(roles, expected_frame) if name == "frame_refused" else reason
+            for name, reason in _REFUSALS.items()
+            if merged[name]
+        ]
+        per_input = [
+            f"{topic_of[r]} {self.refused[r].total()} of {self.received[r]}"
+            + "".join(f", {name} {n}" for name, n in self.refused[r].items())
+            for r in roles
+        ]
+        n_in = sum(self.received[r] for r in roles)
+        message = f"no filtered {channel}: {merged.total()} of {n_in} {channel} inputs refused"
+        if reasons:
+            message += ": " + "; ".join(reasons)
+        message += f" ({'; '.join(per_input)})"
+        answered = self.received[human] - self.refused[human].total()
+        if answered:
+            message += (
+                f"; the other {answered} {topic_of[human]} input(s) got zero: {topic_of[robot]} "
+                f"missing or stale (stale_robot {counters['stale_robot']}, filter_errors "
+                f"{counters['filter_errors']})"
+            )
+        return message
+
+    def _frame_reason(self, roles: Sequence[str], expected: str) -> str:
+        frames: Counter[str] = Counter()
+        for role in roles:
+            frames.update(self.frames[role])
+        parts = []
+        named = [repr(f) for f in frames if f]
+        if named:
+            parts.append(f"frame {' and '.join(named)} is not {expected!r}")
+        if "" in frames:
+            parts.append("empty frame_id and the frame_id parameter is empty")
+        return "; ".join(parts)
+
+
+def _check_stamp(topic: str, log_time_ns: int) -> None:
+    if log_time_ns <= LATEST_STAMP_NS:
+        return
+    when = datetime.datetime.fromtimestamp(log_time_ns // NS_PER_S, datetime.UTC)
+    raise WEFilterError(
+        f"{topic} message at log time {log_time_ns / NS_PER_S:.3f} s ({when:%Y-%m-%dT%H:%M:%SZ}) "
+        "is after 2038-01-19T03:14:07Z: a ROS 2 stamp (int32 seconds) cannot hold the outputs' "
+        "stamps"
+    )
 
 
 def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> ReplayResult:
@@ -249,11 +399,14 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
     out = {name: opts.resolve(name) for name in OUTPUT_TOPICS}
     if set(out.values()) & set(role_of):
         raise WEFilterError(f"an output topic is remapped onto an input topic: {out}")
+    integrity = verify_bag(opts.input_bag)
     records = read_bag(
         opts.input_bag,
         {topic_of[role]: types for role, types in inputs.items()},
         required=[topic_of[r] for r in REQUIRED_INPUTS],
+        verify=False,
     )
+    tally = _InputTally()
     logger = f"{opts.namespace.strip('/')}.{opts.node_name}".lstrip(".").replace("/", ".")
     n_inputs = 0
     with BagWriter(opts.output_bag, {out[n]: t for n, t in OUTPUT_TOPICS.items()}) as bag:
@@ -272,15 +425,27 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
 
         clock = _TimerClock(session, emit, bag, out["/diagnostics"], status_name(opts.node_name))
         for rec in records:
+            _check_stamp(rec.topic, rec.log_time_ns)
             clock.advance_to(rec.log_time_ns)
             role = role_of[rec.topic]
             plain = _converter(role, rec.msgtype)(rec.msg, rec.log_time_ns)
+            before = session.counters
             emit(session.handle(role, plain, rec.log_time_ns), rec.log_time_ns)
+            tally.add(role, before, session.counters, getattr(plain, "frame_id", ""))
             n_inputs += 1
         while n_inputs and (deadline := session.deadline_ns()) is not None:
             clock.advance_to(deadline)
+        problem = tally.nothing_filtered(session.counters, session.frame_id, topic_of)
+        if problem is not None:
+            raise _NothingFilteredError(problem)
         written = dict(bag.counts)
-    return ReplayResult(written=written, counters=session.counters, inputs=n_inputs)
+    return ReplayResult(
+        written=written,
+        counters=session.counters,
+        inputs=n_inputs,
+        refused={topic_of[r]: c.total() for r, c in tally.refused.items()},
+        integrity=integrity,
+    )
 
 
 class _TimerClock:
@@ -315,20 +480,68 @@ class _TimerClock:
                 return
 
 
-def main(args: Sequence[str] | None = None) -> int:
-    """Console script entry point; returns the exit status."""
-    argv = list(sys.argv[1:] if args is None else args)
-    opts = parse_args(argv)
+@contextlib.contextmanager
+def _signals_unwind() -> Iterator[None]:
+    """SIGINT, SIGTERM and SIGHUP raise :class:`_Interrupted` (once: later ones are ignored, so
+    that the clean-up runs to its end); the previous handlers come back afterwards."""
+
+    def handler(signum: int, _frame: object) -> None:
+        for sig in _SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+        raise _Interrupted(signum)
+
     try:
-        result = replay(opts, log=lambda line: print(line, file=sys.stderr))
-    except WEFilterError as err:
-        print(f"we_filter_replay: error: {err}", file=sys.stderr)
-        return 1
+        previous = {sig: signal.signal(sig, handler) for sig in _SIGNALS}
+    except ValueError:  # not the main thread: signals stay with the caller
+        previous = {}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def _report(result: ReplayResult, output: Path) -> None:
     summary = ", ".join(f"{topic}: {n}" for topic, n in result.written.items())
-    print(f"we_filter_replay: {result.inputs} input messages -> {opts.output_bag} ({summary})")
+    print(f"we_filter_replay: {result.inputs} input messages -> {output} ({summary})")
+    if result.integrity is not None:
+        print(f"we_filter_replay: input verified: {', '.join(result.integrity.verified)}")
+        if result.integrity.unverified:
+            print(f"we_filter_replay: not verifiable: {', '.join(result.integrity.unverified)}")
+    refused = {topic: n for topic, n in result.refused.items() if n}
+    if refused:
+        print(f"we_filter_replay: refused inputs: {refused}")
     dropped = {k: v for k, v in result.counters.items() if v and not k.endswith("steps")}
     if dropped:
         print(f"we_filter_replay: safety counters: {dropped}")
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console script entry point; returns the exit status (see the module docstring)."""
+    argv = list(sys.argv[1:] if args is None else args)
+    opts = parse_args(argv)
+    existed = opts.output_bag.exists()
+    try:
+        with _signals_unwind():
+            result = replay(opts, log=lambda line: print(line, file=sys.stderr))
+            _report(result, opts.output_bag)
+    except (_Interrupted, KeyboardInterrupt) as err:
+        signum = err.signum if isinstance(err, _Interrupted) else int(signal.SIGINT)
+        done = not existed and opts.output_bag.exists()
+        outcome = (
+            f"the output bag {str(opts.output_bag)!r} was complete" if done else "no output bag"
+        )
+        print(
+            f"we_filter_replay: interrupted by {signal.Signals(signum).name}; {outcome}",
+            file=sys.stderr,
+        )
+        return 128 + signum
+    except _NothingFilteredError as err:
+        print(f"we_filter_replay: error: {err}; no output bag", file=sys.stderr)
+        return EXIT_NOTHING_FILTERED
+    except (WEFilterError, OSError) as err:  # OSError: stdout or stderr gone (a closed pipe)
+        print(f"we_filter_replay: error: {err}", file=sys.stderr)
+        return EXIT_REFUSED
     return 0
 
 

@@ -11,29 +11,62 @@ velocity ``g`` (m/s) are two channels, each with its own filter and previous-ste
 Safety rules, per channel:
 
 * **Dead-man.** When the latest human input is ``human_timeout_s`` old (by its stamp; a stamp from
-  the future counts as its arrival time), :meth:`FilterSession.tick` returns one zero command and
-  the channel holds (publishes nothing) until a fresh human input arrives. A human input already
-  that old on arrival is dropped, counted ``stale_human``, and stops the channel the same way.
-* **Robot input.** A human step with no robot input, or one ``robot_timeout_s`` old, publishes
-  zero (never the unfiltered human command) and counts ``stale_robot``.
+  the future counts as its arrival time), :meth:`FilterSession.tick` commits the stop
+  (``deadman_stops``): the channel's command is zero by then (below) and the channel then holds
+  (publishes nothing) until a fresh human input arrives. A human input already that old on
+  arrival is dropped, counted ``stale_human``, and commits the stop the same way.
+* **Robot input.** A human step with no robot input, or one ``robot_timeout_s`` old, stops the
+  twist (never the unfiltered human command) and counts ``stale_robot``; the gripper publishes
+  zero. With the limiter on the twist is already zero by then (below).
 * **Bad input.** A NaN/inf component (``dropped_nonfinite``), a stamp older than the channel's
   previous one (``dropped_out_of_order``) or more than the timeout ahead of the clock
   (``dropped_future_stamp``) drops the message without touching any state.
-* **Frames.** A twist with an empty ``frame_id`` takes the ``frame_id`` parameter; with both empty
-  it is refused. A twist whose frame differs from the expected one (the parameter, or the first
-  frame seen when the parameter is empty) is refused (``frame_refused``) with an error event
-  throttled to one per second per kind.
+* **Frames.** The expected frame is the ``frame_id`` parameter, or (parameter empty, the default)
+  the first frame seen on either twist input. A twist with an empty ``frame_id`` takes the
+  expected frame; with none known yet it is refused. A twist whose frame differs from the
+  expected one is refused (``frame_refused``) with an error event throttled to one per second
+  per kind.
 * **Clock.** When the clock jumps back (a looping ``ros2 bag play --clock``, a simulator reset),
-  every active channel sends one zero and all stored inputs and stamps are forgotten
+  every active channel is stopped and all stored inputs and stamps are forgotten
   (``clock_jumps``); the message that revealed the jump is dropped.
-* **Limits.** The output linear and angular velocities are scaled down to the norms
+* **Limits.** The filter's linear and angular velocities are scaled down to the norms
   ``max_linear`` and ``max_angular`` (direction kept), the gripper to ``|g| <= max_gripper``
-  (``clamped``). A non-finite filter output is never published: zero is (``filter_errors``).
+  (``clamped``). A non-finite filter output is never published: the channel stops
+  (``filter_errors``). Then the output limiter (:mod:`we_filter.limiter`) bounds the change of
+  the twist from the previous command sent: ``max_linear_accel`` (m/s²) and
+  ``max_angular_accel`` (rad/s²) times the time since it, capped at
+  :data:`~we_filter.limiter.MAX_STEP_S` (``rate_limited``); 0 turns it off. The velocity limits
+  win over it (after a parameter change lowers them). The gripper has no rate limit.
+* **Stops end at the input deadline.** While the watchdog ticks every period, no non-zero twist
+  is sent at or after the channel's *input deadline* ``D = min(human_time + human_timeout,
+  robot_time + robot_timeout)``. With the limiter on, a moving twist must begin its stop ramp by
+  ``D - stop_time(c) - WATCHDOG_PERIOD_S`` (``c`` the command last sent, ``stop_time`` from
+  :meth:`~we_filter.limiter.RateLimits.stop_time_ns`): :meth:`FilterSession.tick` begins an
+  *early stop* there (``anticipated_stops``), and a human step whose new command would already be
+  past that latest start begins one instead of sending it. An early stop ramps at every tick and
+  human step until the command is exactly zero, before ``D``. It is not committed: an input that
+  moves ``D`` past the deadline it was begun for (a fresh human input for the dead-man's, a fresh
+  robot input for the robot's) resumes filtering from the ramp's command; when ``D`` passes, the
+  rule due then commits (the dead-man holds, without a second zero). The rules found at a step
+  cannot be anticipated and start their ramp at that step: a filter error (its output is known
+  only then), a clock jump (it forgets the inputs, so there is no ``D``), and, after a stalled
+  watchdog, a human input already stale on arrival or a stale robot input (with the watchdog
+  running, the ramp has already ended by the deadline they reveal). Every ramp is a straight line
+  in each part and has a deadline, its start plus ``max(‖v‖ / max_linear_accel, ‖ω‖ /
+  max_angular_accel) + WATCHDOG_PERIOD_S`` (for an early stop, within a period of ``D``): a call
+  at or after it returns zero whatever the limiter says (a stalled watchdog). With the limiter
+  off a stop is one zero at ``D`` (the dead-man's tick, or the first human step after the
+  robot's deadline), as is a gripper stop.
+* **Debug values.** The filter's internals ``e_R``, ``e_c``, ``W_c`` are published finite: a value
+  beyond the float range (inputs near 1e308, or a zero denominator with ``tolerance`` 0)
+  saturates at ±1.7976931348623157e308 and an undetermined one (the difference or ratio of two
+  such values) is 0.0; such a step counts ``debug_saturated`` with a throttled warning. No numpy
+  warning is ever printed.
 
-Whenever a channel publishes a zero it also resets that channel's filter: the command the arm
-really received is zero, and the previous-step state the impact model uses must match it.
+Whenever a channel starts a stop it also resets that channel's filter: the command the arm ends
+up receiving is zero, and the previous-step state the impact model uses must match it.
 :meth:`FilterSession.reset` and a change of filter parameters reset the filters but keep the
-dead-man armed: the arm may still be moving on the last command sent.
+dead-man armed and the limiter's last command: the arm may still be moving on it.
 Nothing here raises on bad input; problems come back as :class:`LogEvent` values and counters.
 """
 
@@ -49,6 +82,7 @@ import numpy.typing as npt
 
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter, mode_parameters
+from we_filter.limiter import LimitedCommand, TwistRateLimiter, clamp_norm
 from we_filter.parameters import SessionConfig
 from we_filter.stamped import NS_PER_S, TWIST_DOF, StampedScalar, StampedTwist
 
@@ -58,6 +92,7 @@ __all__ = [
     "INPUTS",
     "GRIPPER_LABELS",
     "TWIST_LABELS",
+    "WATCHDOG_PERIOD_S",
     "DiagnosticsReport",
     "FilterDebug",
     "FilterSession",
@@ -73,6 +108,11 @@ TWIST_LABELS = ("vx", "vy", "vz", "wx", "wy", "wz")
 GRIPPER_LABELS = ("g",)
 DEBUG_ROWS = ("e_R", "e_c", "W_c", "accepted")
 THROTTLE_NS = NS_PER_S  # one log event per kind per second
+WATCHDOG_PERIOD_S = 0.01
+"""Period (s) at which the node calls :meth:`FilterSession.tick`: the dead-man's resolution and the
+step of a stop ramp (:meth:`FilterSession.deadline_ns` asks for the next ramp step this soon)."""
+WATCHDOG_PERIOD_NS = round(WATCHDOG_PERIOD_S * NS_PER_S)
+_FLOAT_MAX = float(np.finfo(np.float64).max)
 
 COUNTERS = (
     "twist_steps",
@@ -83,10 +123,13 @@ COUNTERS = (
     "stale_human",
     "stale_robot",
     "deadman_stops",
+    "anticipated_stops",
     "frame_refused",
     "clamped",
+    "rate_limited",
     "filter_errors",
     "clock_jumps",
+    "debug_saturated",
 )
 
 
@@ -145,6 +188,15 @@ class SessionOutput:
 _NOTHING = SessionOutput()
 
 
+def _merge(*outputs: SessionOutput, events: tuple[LogEvent, ...] = ()) -> SessionOutput:
+    """One output from several (each channel's twist or gripper, at most one of each)."""
+    twist = next((o.twist for o in outputs if o.twist is not None), None)
+    gripper = next((o.gripper for o in outputs if o.gripper is not None), None)
+    debug = next((o.debug for o in outputs if o.debug is not None), None)
+    events = events + tuple(e for o in outputs for e in o.events)
+    return SessionOutput(twist=twist, gripper=gripper, debug=debug, events=events)
+
+
 @dataclass(frozen=True, slots=True)
 class DiagnosticsReport:
     """The 1 Hz diagnostics: ``level`` 0 OK, 1 WARN, 2 ERROR (diagnostic_msgs/DiagnosticStatus).
@@ -192,16 +244,6 @@ def status_name(node_name: str) -> str:
     return f"{node_name}: filter"
 
 
-def clamp_norm(vec: npt.NDArray[np.float64], limit: float) -> npt.NDArray[np.float64]:
-    """``vec`` scaled down so that its Euclidean norm is at most ``limit`` (direction kept)."""
-    norm = math.hypot(*vec.tolist())
-    if norm <= limit:
-        return vec
-    if limit <= 0.0:
-        return np.zeros_like(vec)
-    return vec * (limit / norm)
-
-
 class _Throttle:
     """At most one event per key per :data:`THROTTLE_NS` of session time."""
 
@@ -217,11 +259,22 @@ class _Throttle:
 
 
 class _Channel:
-    """One filtered stream (the twist or the gripper): its filter, latest robot input, dead-man."""
+    """One filtered stream (the twist or the gripper): its filter, latest robot input, dead-man,
+    and (twist only) the output limiter with the stop ramp in progress."""
 
-    def __init__(self, name: str, filt: Any) -> None:
+    def __init__(self, name: str, filt: Any, limiter: TwistRateLimiter | None = None) -> None:
         self.name = name
         self.filter = filt
+        self.limiter = limiter
+        self.stop_deadline: int | None = None  # set while a stop ramps down: zero by then
+        self.hold_after_stop = False  # a dead-man stop: hold once the ramp reaches zero
+        # Set while an early stop (begun ahead of an input deadline, not committed) ramps down or
+        # rests at its zero: the deadline it was begun for. It ends when an input moves the
+        # deadline past it (filtering resumes) or when the deadline passes (the rule commits).
+        self.early_for: int | None = None
+        # The velocity-clamped output of the last filter step while the limiter keeps the command
+        # short of it; the watchdog steps towards it until reached (see FilterSession.tick).
+        self.catch_up: npt.NDArray[np.float64] | None = None
         self.holding = True  # nothing commanded yet, so nothing to stop
         self.last_human_stamp: int | None = None
         self.human_time: int | None = None  # min(stamp, arrival): what the dead-man measures
@@ -230,10 +283,15 @@ class _Channel:
         self.robot_time: int | None = None
         self.frame = ""  # frame of the last command sent, for the dead-man's zero
 
-    def stop(self) -> None:
-        """The arm gets a zero on this channel: hold, and restart the filter from zero."""
-        self.filter.reset()
-        self.holding = True
+    @property
+    def stopping(self) -> bool:
+        """A stop ramp is in progress."""
+        return self.stop_deadline is not None
+
+    @property
+    def resting(self) -> bool:
+        """An early stop has sent its final zero; its deadline has not passed yet."""
+        return self.early_for is not None and not self.stopping
 
 
 class FilterSession:
@@ -248,7 +306,7 @@ class FilterSession:
     def __init__(self, config: SessionConfig) -> None:
         twist_filter, gripper_filter = self._make_filters(config)
         self._config = config
-        self._twist = _Channel("twist", twist_filter)
+        self._twist = _Channel("twist", twist_filter, TwistRateLimiter(config.rate_limits))
         self._gripper = _Channel("gripper", gripper_filter)
         self._latched_frame = ""
         self._throttle = _Throttle()
@@ -301,7 +359,8 @@ class FilterSession:
         """Apply ``config``, or raise :class:`WEFilterError` and change nothing.
 
         A change of ``mode``, ``m_r``, ``m_h``, ``e_bound`` or ``tolerance`` rebuilds the filters,
-        which resets the state (as :meth:`reset` does); the other parameters apply at once.
+        which resets the state (as :meth:`reset` does); the other parameters apply at once (a stop
+        ramp in progress keeps its deadline).
         """
         if config.filter_parameters != self._config.filter_parameters:
             twist_filter, gripper_filter = self._make_filters(config)
@@ -312,6 +371,7 @@ class FilterSession:
             self._gripper_window = deque(self._gripper_window, maxlen=config.diagnostics_window)
         if config.frame_id != self._config.frame_id:
             self._latched_frame = ""
+        self._twist.limiter.limits = config.rate_limits
         self._set_timeouts(config)
         self._config = config
 
@@ -324,6 +384,7 @@ class FilterSession:
         # The dead-man stays armed: the arm may still be moving on the last command.
         self._twist.filter.reset()
         self._gripper.filter.reset()
+        self._twist.catch_up = None
         self._latched_frame = ""
         self._window.clear()
         self._gripper_window.clear()
@@ -378,43 +439,56 @@ class FilterSession:
         return self._robot_input(self._gripper, value, msg.stamp_ns, now_ns, "")
 
     def tick(self, now_ns: int) -> SessionOutput:
-        """The dead-man watchdog: one zero per channel whose human input has timed out."""
+        """The watchdog, per channel: the dead-man when the human input has timed out (a stop,
+        then a hold); else the next command of a stop ramp in progress; else, on a moving twist
+        whose ramp must begin now to end by its input deadline, the start of an early stop; else,
+        while the limiter keeps the twist short of the last filter step's output, the next
+        rate-limited command towards it (stamped now)."""
         if (jump := self._clock_jump(now_ns)) is not None:
             return jump
-        timeout = self._human_timeout_ns
-        twist = gripper = None
+        outputs: list[SessionOutput] = []
         events: tuple[LogEvent, ...] = ()
         for channel in (self._twist, self._gripper):
-            if channel.holding or channel.human_time is None:
-                continue
-            if now_ns - channel.human_time < timeout:
-                continue
-            channel.stop()
-            self._counters["deadman_stops"] += 1
-            events += self._throttle.event(
-                now_ns,
-                "warn",
-                f"deadman_{channel.name}",
-                f"no human {channel.name} input for {self._config.human_timeout_s} s "
-                "(human_timeout_s): stopped with a zero command, holding",
-            )
-            if channel is self._twist:
-                twist = StampedTwist(now_ns, channel.frame, np.zeros(TWIST_DOF))
-            else:
-                gripper = StampedScalar(now_ns, 0.0)
-        if twist is None and gripper is None:
+            if self._timed_out(channel, now_ns) and not channel.hold_after_stop:
+                events += self._throttle.event(
+                    now_ns,
+                    "warn",
+                    f"deadman_{channel.name}",
+                    f"no human {channel.name} input for {self._config.human_timeout_s} s "
+                    "(human_timeout_s): stopped, holding",
+                )
+                outputs.append(self._deadman(channel, now_ns))
+            elif channel.stopping:
+                outputs.append(self._ramp(channel, now_ns, now_ns, channel.frame))
+            elif not channel.holding and self._early_stop_due(channel, now_ns):
+                outputs.append(self._stop_early(channel, now_ns, now_ns, channel.frame))
+            elif not channel.holding and channel.catch_up is not None:
+                outputs.append(self._catch_up(channel, now_ns))
+        if not outputs:
             return _NOTHING if not events else SessionOutput(events=events)
-        return SessionOutput(twist=twist, gripper=gripper, events=events)
+        return _merge(*outputs, events=events)
 
     def deadline_ns(self) -> int | None:
-        """The earliest time at which :meth:`tick` would stop a channel (None: nothing to stop)."""
-        timeout = self._human_timeout_ns
-        times = [
-            c.human_time + timeout
-            for c in (self._twist, self._gripper)
-            if not c.holding and c.human_time is not None
-        ]
-        return min(times) if times else None
+        """The earliest time at which :meth:`tick` has something to do (None: nothing to stop):
+        the next step of a stop ramp or of a catch-up, the latest start of an early stop of a
+        moving twist, or the dead-man deadline of an active channel; never before the last call's
+        time."""
+        times = []
+        for c in (self._twist, self._gripper):
+            if c.stopping:
+                last = c.limiter.time_ns if c.limiter is not None else None
+                step = c.stop_deadline if last is None else last + WATCHDOG_PERIOD_NS
+                times.append(min(step, c.stop_deadline))
+            elif not c.holding and c.human_time is not None:
+                times.append(c.human_time + self._human_timeout_ns)
+                last = c.limiter.time_ns if c.limiter is not None else None
+                if c.catch_up is not None and last is not None:
+                    times.append(last + WATCHDOG_PERIOD_NS)
+                if (begin := self._early_stop_ns(c)) is not None:
+                    times.append(begin)
+        if not times:
+            return None
+        return min(times) if self._last_now is None else max(min(times), self._last_now)
 
     # ------------------------------------------------------------------ diagnostics
 
@@ -467,23 +541,26 @@ class FilterSession:
         if last is None or now_ns >= last:
             return None
         self._counters["clock_jumps"] += 1
-        twist = gripper = None
-        if not self._twist.holding:
-            twist = StampedTwist(now_ns, self._twist.frame, np.zeros(TWIST_DOF))
-        if not self._gripper.holding:
-            gripper = StampedScalar(now_ns, 0.0)
+        outputs = []
         for channel in (self._twist, self._gripper):
-            channel.stop()
+            active = not channel.holding or channel.stopping
             channel.last_human_stamp = channel.human_time = None
             channel.last_robot_stamp = channel.robot_time = None
             channel.robot = None
+            if active:
+                # The old timeline's deadline means nothing on the new one: the ramp restarts.
+                channel.stop_deadline = None
+                self._begin_stop(channel, now_ns, hold=True)
+                outputs.append(self._ramp(channel, now_ns, now_ns, channel.frame))
+            else:
+                channel.filter.reset()
         events = self._throttle.event(
             now_ns,
             "warn",
             "clock_jump",
-            f"clock jumped back by {(last - now_ns) / NS_PER_S:.3f} s: stopped, inputs forgotten",
+            f"clock jumped back by {(last - now_ns) / NS_PER_S:.3f} s: stopping, inputs forgotten",
         )
-        return SessionOutput(twist=twist, gripper=gripper, events=events)
+        return _merge(*outputs, events=events)
 
     def _dropped(self, counter: str, now_ns: int, who: str, value: object) -> SessionOutput:
         self._counters[counter] += 1
@@ -504,9 +581,9 @@ class FilterSession:
         if msg.twist.shape != (TWIST_DOF,) or not np.isfinite(msg.twist).all():
             out = self._dropped("dropped_nonfinite", now_ns, f"{who} twist", msg.twist.tolist())
             return None, out.events
-        frame = msg.frame_id or self._config.frame_id
+        frame = msg.frame_id or self.frame_id
         if not frame:
-            problem = "empty frame_id and the frame_id parameter is empty"
+            problem = "empty frame_id, and no frame_id parameter or frame seen yet"
         elif self.frame_id and frame != self.frame_id:
             problem = f"frame_id {frame!r} differs from the expected {self.frame_id!r}"
         else:
@@ -545,10 +622,123 @@ class FilterSession:
         if frame and not self.frame_id:
             self._latched_frame = frame
 
-    def _zero(self, channel: _Channel, stamp_ns: int, frame: str) -> SessionOutput:
+    def _input_deadline(self, channel: _Channel) -> int | None:
+        """When the channel's inputs stop being fresh: the earlier of ``human_time +
+        human_timeout`` and ``robot_time + robot_timeout`` (None before any input)."""
+        times = []
+        if channel.human_time is not None:
+            times.append(channel.human_time + self._human_timeout_ns)
+        if channel.robot_time is not None:
+            times.append(channel.robot_time + self._robot_timeout_ns)
+        return min(times) if times else None
+
+    def _early_stop_ns(self, channel: _Channel, command: FloatArray | None = None) -> int | None:
+        """The latest time at which a stop ramp from ``command`` (default: the last command
+        sent) must begin for the command to be exactly zero by the input deadline ``D``:
+        ``D - stop_time_ns(command) - WATCHDOG_PERIOD_NS`` (one watchdog tick of margin). None
+        when there is nothing to anticipate: no rate limit (a stop is then one zero), a zero
+        command, or no input yet."""
+        limiter = channel.limiter
+        if limiter is None or not limiter.limits.enabled:
+            return None
+        vec = limiter.command if command is None else command
+        deadline = self._input_deadline(channel)
+        if deadline is None or not vec.any():
+            return None
+        return deadline - limiter.stop_time_ns(vec) - WATCHDOG_PERIOD_NS
+
+    def _early_stop_due(
+        self, channel: _Channel, now_ns: int, command: FloatArray | None = None
+    ) -> bool:
+        """Whether a stop from ``command`` (default: the last one sent) must have begun by now."""
+        begin = self._early_stop_ns(channel, command)
+        return begin is not None and now_ns >= begin
+
+    def _timed_out(self, channel: _Channel, now_ns: int) -> bool:
+        """The dead-man's condition: an active channel's human input is ``human_timeout_s`` old."""
+        return (
+            not channel.holding
+            and channel.human_time is not None
+            and now_ns - channel.human_time >= self._human_timeout_ns
+        )
+
+    def _begin_stop(
+        self, channel: _Channel, now_ns: int, *, hold: bool, early: bool = False
+    ) -> None:
+        """Start (or continue) ramping ``channel`` to zero; ``hold``: hold once at zero;
+        ``early``: an early stop (for the input deadline, not committed) unless a committed one
+        is in progress. The ramp's deadline is its start + its length + one tick."""
+        channel.filter.reset()
+        channel.catch_up = None
+        channel.hold_after_stop = channel.hold_after_stop or hold
+        if not early:
+            channel.early_for = None
+        if channel.stopping:
+            return
+        ramp_ns = 0
+        if channel.limiter is not None:
+            ramp_ns = channel.limiter.stop_time_ns() + WATCHDOG_PERIOD_NS
+        channel.stop_deadline = now_ns + ramp_ns
+        if early:
+            channel.early_for = self._input_deadline(channel)
+
+    def _stop_early(
+        self, channel: _Channel, now_ns: int, stamp_ns: int, frame: str
+    ) -> SessionOutput:
+        """Begin, or go on with, the early stop for the channel's input deadline: its next
+        command (``anticipated_stops`` counts each one begun)."""
+        if not (channel.stopping or channel.resting):
+            self._counters["anticipated_stops"] += 1
+        self._begin_stop(channel, now_ns, hold=False, early=True)
+        return self._ramp(channel, now_ns, stamp_ns, frame)
+
+    def _deadman(self, channel: _Channel, now_ns: int) -> SessionOutput:
+        """The dead-man commits (``deadman_stops``): stop, then hold. After an early stop's final
+        zero there is nothing more to send: the channel just holds."""
+        self._counters["deadman_stops"] += 1
+        if channel.resting:
+            self._cancel_stop(channel)
+            channel.holding = True
+            return _NOTHING
+        self._begin_stop(channel, now_ns, hold=True)
+        return self._ramp(channel, now_ns, now_ns, channel.frame)
+
+    def _ramp(self, channel: _Channel, now_ns: int, stamp_ns: int, frame: str) -> SessionOutput:
+        """The next command of ``channel``'s stop ramp; at zero the stop ends (and may hold)."""
+        limiter, deadline = channel.limiter, channel.stop_deadline
+        command = np.zeros(TWIST_DOF if channel is self._twist else 1)
+        if limiter is not None:
+            if deadline is not None and now_ns < deadline:
+                command = limiter.step(command, now_ns).command
+            else:
+                limiter.record(command, now_ns)
+        if not command.any():
+            channel.stop_deadline = None
+            if channel.hold_after_stop:
+                channel.holding = True
+                channel.hold_after_stop = False
         if channel is self._twist:
-            return SessionOutput(twist=StampedTwist(stamp_ns, frame, np.zeros(TWIST_DOF)))
+            return SessionOutput(twist=StampedTwist(stamp_ns, frame, command))
         return SessionOutput(gripper=StampedScalar(stamp_ns, 0.0))
+
+    def _catch_up(self, channel: _Channel, now_ns: int) -> SessionOutput:
+        """The next rate-limited command towards the last filter step's output (``catch_up``),
+        on a watchdog tick; an early stop instead when that command could not stop in time."""
+        target = channel.catch_up
+        assert target is not None
+        assert channel.limiter is not None
+        limited = self._limit_twist(target, now_ns)
+        if self._early_stop_due(channel, now_ns, limited.command):
+            return self._stop_early(channel, now_ns, now_ns, channel.frame)
+        channel.limiter.record(limited.command, now_ns)
+        if not limited.limited:
+            channel.catch_up = None
+        return SessionOutput(twist=StampedTwist(now_ns, channel.frame, limited.command))
+
+    def _cancel_stop(self, channel: _Channel) -> None:
+        channel.stop_deadline = None
+        channel.hold_after_stop = False
+        channel.early_for = None
 
     def _human_step(
         self,
@@ -582,13 +772,13 @@ class FilterSession:
             )
             if channel.holding:
                 return SessionOutput(events=events)
-            channel.stop()
-            self._counters["deadman_stops"] += 1
-            zero = self._zero(channel, now_ns, frame)
-            return SessionOutput(twist=zero.twist, gripper=zero.gripper, events=events)
+            if channel.hold_after_stop:  # a committed stop is already on its way to the hold
+                return _merge(self._ramp(channel, now_ns, now_ns, frame), events=events)
+            return _merge(self._deadman(channel, now_ns), events=events)
 
         channel.human_time = human_time
         channel.holding = False
+        channel.hold_after_stop = False  # the operator is back: a stop in progress no longer holds
         channel.frame = frame
         robot_ok = channel.robot is not None and (
             now_ns - channel.robot_time < self._robot_timeout_ns
@@ -597,61 +787,106 @@ class FilterSession:
             self._robot_stale_now = not robot_ok
         if not robot_ok:
             self._counters["stale_robot"] += 1
-            channel.filter.reset()
+            self._begin_stop(channel, now_ns, hold=False)
             state = "missing" if channel.robot is None else "stale"
-            zero = self._zero(channel, out_stamp, frame)
             events = self._throttle.event(
                 now_ns,
                 "warn",
                 f"stale_robot {channel.name}",
                 f"robot {channel.name} input {state} (robot_timeout_s {cfg.robot_timeout_s}): "
-                "publishing zero",
+                "stopping",
             )
-            return SessionOutput(twist=zero.twist, gripper=zero.gripper, events=events)
+            return _merge(self._ramp(channel, now_ns, out_stamp, frame), events=events)
+        if channel.early_for is not None and self._input_deadline(channel) <= channel.early_for:
+            # The input the early stop was begun for is still the one due first: it goes on.
+            return self._stop_early(channel, now_ns, out_stamp, frame)
 
         try:
-            res = channel.filter.step(u_h, channel.robot, grad=grad)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                res = channel.filter.step(u_h, channel.robot, grad=grad)
             u_con = np.asarray(res.u_con, dtype=np.float64)
             if not np.isfinite(u_con).all():
                 raise WEFilterError(f"non-finite filter output {u_con.tolist()}")
         except WEFilterError as err:
             self._counters["filter_errors"] += 1
-            channel.filter.reset()
-            zero = self._zero(channel, out_stamp, frame)
+            self._begin_stop(channel, now_ns, hold=False)
             events = self._throttle.event(
-                now_ns, "error", f"filter_{channel.name}", f"filter step failed: {err}; zero"
+                now_ns, "error", f"filter_{channel.name}", f"filter step failed: {err}; stopping"
             )
-            return SessionOutput(twist=zero.twist, gripper=zero.gripper, events=events)
+            return _merge(self._ramp(channel, now_ns, out_stamp, frame), events=events)
 
         accepted = np.asarray(res.accepted, dtype=bool)
         if channel is self._twist:
+            target = self._clamp_twist(u_con)
+            limited = self._limit_twist(target, now_ns)
+            command = limited.command
+            if self._early_stop_due(channel, now_ns, command):
+                # Sent, this command could not ramp to zero by the input deadline: stop instead.
+                return self._stop_early(channel, now_ns, out_stamp, frame)
+            channel.limiter.record(command, now_ns)
+            # The limiter held the command short of this step's output: the watchdog goes on
+            # towards it (an operator's single zero, a teleop_twist_joy release, must not leave
+            # the arm at the last speed until the dead-man).
+            pending = target if limited.limited else None
+            if limited.limited:
+                self._counters["rate_limited"] += 1
             self._counters["twist_steps"] += 1
             self._window.append(accepted)
-            lin, ang = u_con[:3], u_con[3:]
-            lin_c, ang_c = clamp_norm(lin, cfg.max_linear), clamp_norm(ang, cfg.max_angular)
-            clamped = lin_c is not lin or ang_c is not ang
-            command = np.concatenate((lin_c, ang_c)) if clamped else u_con.copy()
             labels = TWIST_LABELS
         else:
             self._counters["gripper_steps"] += 1
             self._gripper_window.append(bool(accepted[0]))
             command = clamp_norm(u_con, cfg.max_gripper)
-            clamped = command is not u_con
+            if command is not u_con:
+                self._counters["clamped"] += 1
             labels = GRIPPER_LABELS
-        if clamped:
-            self._counters["clamped"] += 1
-        debug = FilterDebug(
-            stamp_ns=out_stamp,
-            channel=channel.name,
-            labels=labels,
-            e_r=np.asarray(res.e_r, dtype=np.float64),
-            e_c=np.asarray(res.e_c, dtype=np.float64),
-            effort=np.asarray(res.effort, dtype=np.float64),
-            accepted=accepted,
-        )
+            pending = None
+        self._cancel_stop(channel)
+        channel.catch_up = pending
+        internals = [np.asarray(x, dtype=np.float64) for x in (res.e_r, res.e_c, res.effort)]
+        events: tuple[LogEvent, ...] = ()
+        if not all(np.isfinite(x).all() for x in internals):
+            self._counters["debug_saturated"] += 1
+            internals = [
+                np.nan_to_num(x, nan=0.0, posinf=_FLOAT_MAX, neginf=-_FLOAT_MAX) for x in internals
+            ]
+            events = self._throttle.event(
+                now_ns,
+                "warn",
+                f"debug_{channel.name}",
+                f"filter_debug of a {channel.name} step saturated: e_R, e_c or W_c beyond the "
+                f"float range (inputs up to {float(np.max(np.abs(u_h))):.3g}, tolerance "
+                f"{cfg.tolerance}); published as +-{_FLOAT_MAX:.6g}, undetermined ones as 0",
+            )
+        debug = FilterDebug(out_stamp, channel.name, labels, *internals, accepted=accepted)
         if channel is self._twist:
-            return SessionOutput(twist=StampedTwist(out_stamp, frame, command), debug=debug)
-        return SessionOutput(gripper=StampedScalar(out_stamp, float(command[0])), debug=debug)
+            twist = StampedTwist(out_stamp, frame, command)
+            return SessionOutput(twist=twist, debug=debug, events=events)
+        return SessionOutput(
+            gripper=StampedScalar(out_stamp, float(command[0])), debug=debug, events=events
+        )
+
+    def _clamp_twist(self, u_con: FloatArray) -> FloatArray:
+        """The filter's twist clamped to the velocity limits (``clamped`` counts it)."""
+        cfg = self._config
+        lin, ang = u_con[:3], u_con[3:]
+        lin_c, ang_c = clamp_norm(lin, cfg.max_linear), clamp_norm(ang, cfg.max_angular)
+        if lin_c is not lin or ang_c is not ang:
+            self._counters["clamped"] += 1
+        return np.concatenate((lin_c, ang_c))
+
+    def _limit_twist(self, target: FloatArray, now_ns: int) -> LimitedCommand:
+        """``target`` (already clamped) rate limited from the last command sent; the velocity
+        limits win (the last command may exceed lowered limits). Nothing is recorded: the caller
+        records the command if it sends it."""
+        cfg = self._config
+        step = self._twist.limiter.propose(target, now_ns)
+        command = step.command
+        lin_l, ang_l = command[:3], command[3:]
+        lin_v, ang_v = clamp_norm(lin_l, cfg.max_linear), clamp_norm(ang_l, cfg.max_angular)
+        if lin_v is not lin_l or ang_v is not ang_l:
+            command = np.concatenate((lin_v, ang_v))
+        return LimitedCommand(command, step.limited)
 
     def handle(self, name: str, msg: StampedTwist | StampedScalar, now_ns: int) -> SessionOutput:
         """Dispatch by input name (one of :data:`INPUTS`), e.g. for a recorded bag."""

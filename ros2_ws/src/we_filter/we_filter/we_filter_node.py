@@ -23,7 +23,6 @@ import array
 from collections.abc import Callable
 from typing import Any
 
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped, Vector3
@@ -34,23 +33,21 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout
 from std_srvs.srv import Trigger
+from we_common.node_main import spin_node
 
 from we_filter.errors import WEFilterError
 from we_filter.messages import MessageBuilder
 from we_filter.parameters import PARAMETERS, ParameterSpec, SessionConfig
-from we_filter.session import FilterSession, SessionOutput, status_name
+from we_filter.session import WATCHDOG_PERIOD_S, FilterSession, SessionOutput, status_name
 from we_filter.stamped import scalar_from_float64, twist_from_msg, twist_from_twist_stamped
 
 __all__ = ["DIAGNOSTICS_PERIOD_S", "WATCHDOG_PERIOD_S", "WEFilterNode", "main"]
 
-WATCHDOG_PERIOD_S = 0.01  # dead-man resolution: a stop comes at most 10 ms after the deadline
 DIAGNOSTICS_PERIOD_S = 1.0
 OUTPUT_QOS_DEPTH = 10
 
@@ -156,7 +153,9 @@ class WEFilterNode(Node):
             Float64, "robot_gripper", self._on_robot_gripper, qos_profile_sensor_data
         )
         self.get_logger().info(
-            f"filtering in mode {config.mode!r}, frame {config.frame_id or '(first seen)'!r}"
+            f"filtering in mode {config.mode!r}, frame {config.frame_id or '(first seen)'!r}, "
+            f"output limiter {config.max_linear_accel} m/s^2, {config.max_angular_accel} rad/s^2 "
+            "(0: off)"
         )
 
     @property
@@ -234,9 +233,13 @@ class WEFilterNode(Node):
         # Building the debug array costs as much as the twist: only for an actual subscriber.
         if out.debug is not None and self._debug_pub.get_subscription_count() > 0:
             self._debug_pub.publish(self._build.debug(out.debug))
+        # One call site per severity: real rclpy raises when a site changes severity between calls.
         logger = self.get_logger()
         for event in out.events:
-            (logger.error if event.level == "error" else logger.warning)(event.message)
+            if event.level == "error":
+                logger.error(event.message)
+            else:
+                logger.warning(event.message)
 
     def _publish_zero(self, now_ns: int) -> None:
         msg = TwistStamped()
@@ -247,23 +250,8 @@ class WEFilterNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script: spin the node until shutdown; status 1 when its parameters are refused."""
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = WEFilterNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (WEFilterError, InvalidParameterTypeException, InvalidParameterValueException) as err:
-        rclpy.logging.get_logger("we_filter").fatal(f"refusing to start: {err}")
-        status = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    """Console script: spin the node until shutdown; status 1 when its start-up is refused."""
+    return spin_node(WEFilterNode, name="we_filter", refused=(WEFilterError,), args=args)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 Example::
 
     we_eval --modes we mda --episodes 30 --seed 0 --workers 2 --out out/eval
+    we_eval --limiter --out out/eval_limiter    # the same with the node's output limiter on
 
 writes ``summary.json``, ``table.md``, the PNG plots and one mcap bag per mode into ``--out`` and
 prints the table.
@@ -152,6 +153,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="filter the 7-D action (twist and gripper) as one vector, as in the paper, with the "
         "core filter, instead of the we_filter node's separate twist and gripper channels",
     )
+    parser.add_argument(
+        "--limiter",
+        action="store_true",
+        help="apply the we_filter node's output limiter (max_linear_accel, max_angular_accel at "
+        "the node's defaults) after every filter; without it (the default) the run is Table I, "
+        "the paper's filter alone. Write it to its own --out: it is a different experiment",
+    )
     parser.add_argument("--no-bags", action="store_true", help="do not write the mcap bags")
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -186,6 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             goal_noise=args.goal_noise,
             operator_bag=None if args.operator_bag is None else str(args.operator_bag),
             whole_action=args.whole_action,
+            output_limiter=args.limiter,
         )
         config = ExperimentConfig(
             modes=_flatten(args.modes),

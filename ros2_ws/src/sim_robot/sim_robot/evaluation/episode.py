@@ -8,8 +8,11 @@ Per control tick (period ``1 / control_rate``), in this order:
    ``u_H`` from what it sees, the planner (``robot_policy``) gives ``u_R`` from the arm's pose and
    its own ±2 cm goals;
 3. the filter turns them into ``u_con`` through :class:`we_filter.session.FilterSession`, the
-   logic of the ``we_filter`` node (twist and gripper channels, limits), with both inputs stamped
-   at the tick's simulated time, so nothing is ever stale. With ``whole_action`` instead one
+   logic of the ``we_filter`` node (twist and gripper channels, velocity limits), with both inputs
+   stamped at the tick's simulated time, so nothing is ever stale. The node's output limiter (a
+   bound on the command's rate of change, on by default in the node) is off: the paper's filter
+   has none, and Table I measures the filter. ``output_limiter`` turns it on at the node's
+   defaults (:func:`filter_session_config`). With ``whole_action`` instead one
    7-DOF filter of ``we_filter.factory.make_filter`` takes the paper's whole action vector ``u``
    (so Eq. 1 of OCIP/MDA and MIG's test span the gripper too) and the arm's own limits apply;
 4. ``u_con`` is commanded and the arm advances one tick.
@@ -31,6 +34,7 @@ from robot_policy.config import PlannerConfig
 from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.pose_error import orientation_error
 from we_filter.factory import make_filter
+from we_filter.limiter import vector_norm
 from we_filter.metrics import acceptance_ratio, mean_cosine_distance
 from we_filter.parameters import SessionConfig
 from we_filter.session import (
@@ -62,6 +66,7 @@ __all__ = [
     "EpisodeTrace",
     "ClosedLoop",
     "episode_seeds",
+    "filter_session_config",
     "make_operator",
     "operator_task",
     "run_episode",
@@ -104,6 +109,10 @@ class EpisodeSettings:
         whole_action: Filter the 7-D action ``u`` as one vector with the core filter (the
             paper's formulation) instead of the node's separate twist (6) and gripper (1)
             channels through the filter session (default: the node's).
+        output_limiter: Apply the node's output limiter (``max_linear_accel``,
+            ``max_angular_accel`` at the node's defaults) after the filter. Off by default:
+            Table I is the paper's filter, which has none. Needs the session (not
+            ``whole_action``); mode ``autonomy`` has no filter and is never limited.
     """
 
     control_rate: float = 30.0
@@ -111,6 +120,7 @@ class EpisodeSettings:
     goal_noise: float = 0.02
     operator_bag: str | None = None
     whole_action: bool = False
+    output_limiter: bool = False
 
     def __post_init__(self) -> None:
         rate, limit, noise = self.control_rate, self.time_limit, self.goal_noise
@@ -126,6 +136,11 @@ class EpisodeSettings:
             raise SimRobotError(f"time_limit={limit!r} s must be a finite number > 0")
         if not (isinstance(noise, int | float) and math.isfinite(noise) and noise >= 0.0):
             raise SimRobotError(f"goal_noise={noise!r} m must be a finite number >= 0")
+        if self.output_limiter and self.whole_action:
+            raise SimRobotError(
+                "output_limiter is the we_filter node's, applied by its session: it cannot be "
+                "combined with whole_action (the core filter alone)"
+            )
 
     @property
     def control_period(self) -> float:
@@ -197,8 +212,11 @@ class EpisodeResult:
 
     ``completion_time`` (s) is set only on success. ``cosine_distance`` (Eq. 7) and
     ``acceptance_ratio`` (Eq. 8) compare the operator's action with the applied one over the
-    trial; ``None`` in mode ``autonomy`` (no operator). ``wall_time`` (s) is excluded from
-    equality, so two runs of the same spec compare equal.
+    trial; ``None`` in mode ``autonomy`` (no operator). ``max_linear_step`` (m/s),
+    ``max_angular_step`` (rad/s) and ``max_gripper_step`` (m/s) are the largest change of the
+    applied command ``u_con`` from one control tick to the next (Euclidean norm of the linear and
+    of the angular part; the arm starts at rest, so the first tick counts from zero).
+    ``wall_time`` (s) is excluded from equality, so two runs of the same spec compare equal.
     """
 
     mode: str
@@ -216,6 +234,9 @@ class EpisodeResult:
     regrasps: int
     stalls: int
     clamped_steps: int
+    max_linear_step: float = 0.0
+    max_angular_step: float = 0.0
+    max_gripper_step: float = 0.0
     trace: EpisodeTrace | None = field(default=None, compare=False)
     wall_time: float = field(default=0.0, compare=False)
 
@@ -242,6 +263,9 @@ class EpisodeResult:
             "regrasps": self.regrasps,
             "stalls": self.stalls,
             "clamped_steps": self.clamped_steps,
+            "max_linear_step": self.max_linear_step,
+            "max_angular_step": self.max_angular_step,
+            "max_gripper_step": self.max_gripper_step,
             "wall_time": self.wall_time,
         }
 
@@ -290,6 +314,13 @@ def task_cost_gradient(
     )
 
 
+def filter_session_config(mode: str, settings: EpisodeSettings) -> SessionConfig:
+    """The filter session of an episode: the node's defaults, the base frame, and the output
+    limiter off (Table I, the paper's filter) unless ``settings.output_limiter``."""
+    limits = {} if settings.output_limiter else {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
+    return SessionConfig(mode=mode, frame_id=BASE_FRAME, **limits)
+
+
 class ClosedLoop:
     """The pieces of one episode wired together; :meth:`run` runs it to the end, once."""
 
@@ -316,7 +347,7 @@ class ClosedLoop:
         if spec.mode != "autonomy" and settings.whole_action:
             self.whole = make_filter(spec.mode, dof=7)
         elif spec.mode != "autonomy":
-            self.session = FilterSession(SessionConfig(mode=spec.mode))
+            self.session = FilterSession(filter_session_config(spec.mode, settings))
         self.profile = spec.profile
         if self.operator is None:
             self.profile = "none"
@@ -337,6 +368,8 @@ class ClosedLoop:
         accepted_all: list[BoolArray] = []
         clamped = 0
         steps = 0
+        previous = np.zeros(7)  # the arm starts at rest
+        largest = np.zeros(3)  # linear, angular, gripper change per tick
         idle_since: float | None = None
         gave_up = False
         status = sim.status
@@ -370,6 +403,11 @@ class ClosedLoop:
                 u_h_all.append(u_h)
                 u_con_all.append(u_con)
                 accepted_all.append(diag[0])
+            change = u_con - previous
+            largest = np.maximum(
+                largest, [vector_norm(change[:3]), vector_norm(change[3:6]), abs(change[6])]
+            )
+            previous = u_con
             applied = sim.command(u_con[:6], float(u_con[6]))
             clamped += int(applied.clamped)
             obs = sim.step()
@@ -409,6 +447,9 @@ class ClosedLoop:
             regrasps=regrasps,
             stalls=stalls,
             clamped_steps=clamped,
+            max_linear_step=float(largest[0]),
+            max_angular_step=float(largest[1]),
+            max_gripper_step=float(largest[2]),
             trace=None if recorder is None else recorder.trace(),
         )
 

@@ -12,10 +12,16 @@ only the bar chart of the four figures per mode is drawn here.
                       "cosine_distance": {"n", "mean", "sd", "low", "high"},
                       "acceptance_ratio": {"n", "mean", "sd", "low", "high"},
                       "knock_overs", "outcomes": {reason: count},
+                      "largest_step": {"linear_m_s", "angular_rad_s", "gripper_m_s"},
                       "by_profile": {profile: {"episodes", "successes", "knock_overs"}},
                       "tests_vs_we": {"success": {"chi2", "p"}, "completion_time": {"t", "df", "p"},
                                       "cosine_distance": {...}, "acceptance_ratio": {...}}}},
      "episodes": [one dict per episode]}
+
+``largest_step`` is the largest change of the applied command from one control tick to the next
+over every episode of the mode (norm of the linear and of the angular part, and the gripper; the
+first tick counts from rest); ``config.output_limiter`` holds the acceleration limits of the
+node's output limiter that the session applied (0.0: off, as for Table I).
 
 Numbers that do not exist (no successful episode, no operator in ``autonomy``, a test with too
 few values) are ``null``. Intervals are 95%.
@@ -44,7 +50,7 @@ from we_filter.metrics import (
 from we_filter.plots import plot_commands, plot_effort_restitution, save_png
 
 from sim_robot.errors import SimRobotError
-from sim_robot.evaluation.episode import EpisodeResult
+from sim_robot.evaluation.episode import EpisodeResult, EpisodeSettings, filter_session_config
 from sim_robot.evaluation.experiment import ExperimentResult
 
 __all__ = [
@@ -167,6 +173,20 @@ def _by_profile(results: Sequence[EpisodeResult]) -> dict[str, dict[str, int]]:
     return dict(sorted(out.items()))
 
 
+def _largest_step(results: Sequence[EpisodeResult]) -> dict[str, float | None]:
+    """The largest per-tick change of the applied command over the episodes (None: none run)."""
+    names = (("linear_m_s", "max_linear_step"), ("angular_rad_s", "max_angular_step"),
+             ("gripper_m_s", "max_gripper_step"))  # fmt: skip
+    return {key: _num(max((getattr(r, attr) for r in results), default=None))
+            for key, attr in names}  # fmt: skip
+
+
+def _limiter(settings: EpisodeSettings) -> dict[str, float]:
+    config = filter_session_config("passthrough", settings)
+    return {"max_linear_accel": config.max_linear_accel,
+            "max_angular_accel": config.max_angular_accel}  # fmt: skip
+
+
 def summary(result: ExperimentResult) -> dict:
     """The content of ``summary.json`` (see the module docstring)."""
     table = comparison_table(
@@ -196,6 +216,7 @@ def summary(result: ExperimentResult) -> dict:
             "cosine_distance": _mean_interval(_values(results, "cosine_distance"), 0.0, 2.0),
             "acceptance_ratio": _mean_interval(_values(results, "acceptance_ratio"), 0.0, 1.0),
             "knock_overs": sum(r.knocked_over for r in results),
+            "largest_step": _largest_step(results),
             "outcomes": dict(sorted(Counter(r.outcome for r in results).items())),
             "by_profile": _by_profile(results),
             "tests_vs_we": (
@@ -216,6 +237,7 @@ def summary(result: ExperimentResult) -> dict:
             "goal_noise_m": cfg.settings.goal_noise,
             "operator_bag": cfg.settings.operator_bag,
             "whole_action": cfg.settings.whole_action,
+            "output_limiter": _limiter(cfg.settings),
             "wall_time_s": round(result.wall_time, 3),
         },
         "paper_table_i": {"runs": PAPER_RUNS, **PAPER_TABLE_I},
@@ -260,6 +282,14 @@ def table_markdown(data: dict) -> str:
         head,
         "|" + "---|" * (len(names) + 3),
     ]
+    limiter = data["config"].get("output_limiter") or {}
+    if limiter.get("max_linear_accel") or limiter.get("max_angular_accel"):
+        lines[2:2] = [
+            f"Output limiter on (max_linear_accel {limiter['max_linear_accel']:g} m/s², "
+            f"max_angular_accel {limiter['max_angular_accel']:g} rad/s²): not the paper's filter "
+            "alone.",
+            "",
+        ]
     paper_we, paper_mda = PAPER_TABLE_I["we"], PAPER_TABLE_I["mda"]
     rows = [
         ("Success rate (Laplace)", "success_rate", "laplace", 2, "success", "success_rate"),
@@ -286,6 +316,10 @@ def table_markdown(data: dict) -> str:
     lines.append(
         "| Knock-overs | " + " | ".join(str(modes[m]["knock_overs"]) for m in names) + " | | |"
     )
+    for label, key in (("Largest step, linear (m/s per tick)", "linear_m_s"),
+                       ("Largest step, angular (rad/s per tick)", "angular_rad_s")):  # fmt: skip
+        cells = [_fmt(modes[m]["largest_step"][key], 3) for m in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " | | |")
     lines.append(
         "| Outcomes | "
         + " | ".join(", ".join(f"{k} {v}" for k, v in modes[m]["outcomes"].items()) for m in names)

@@ -1,0 +1,230 @@
+"""The output limiter's mathematics: norm clamp and rate limit, exact at every finite magnitude."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from we_filter.errors import WEFilterError
+from we_filter.limiter import (
+    MAX_STEP_S,
+    RateLimits,
+    TwistRateLimiter,
+    clamp_norm,
+    limit_change,
+    vector_norm,
+)
+
+MS = 1_000_000
+T0 = 100_000 * MS
+FLOAT_MAX = float(np.finfo(np.float64).max)
+
+# Every finite double: subnormals, values next to the largest float, zeros of both signs.
+finite = st.floats(allow_nan=False, allow_infinity=False)
+extreme = st.one_of(
+    finite,
+    st.sampled_from([5e-324, -5e-324, 2.2e-308, 1e-300, 3.37e307, -1.7e308, FLOAT_MAX, -0.0]),
+)
+vec3 = st.lists(extreme, min_size=3, max_size=3).map(np.array)
+limit = st.one_of(st.floats(0.0, FLOAT_MAX), st.sampled_from([0.0, 5e-324, 1e-320, 1e-16]))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """v / ‖v‖ without overflow (scaled through its largest component first)."""
+    u = v / np.max(np.abs(v))
+    return u / vector_norm(u)
+
+
+# ---------------------------------------------------------------- clamp_norm
+
+
+def test_clamp_norm_holds_the_bound_where_the_plain_formula_overshoots():
+    # vec * (limit / norm) with a subnormal ratio gave 1.665x the limit.
+    out = clamp_norm(np.array([3.37e307, 0.0, 0.0]), 1e-16)
+    assert vector_norm(out) <= 1e-16
+    assert out[0] == pytest.approx(1e-16, rel=1e-15)
+
+
+def test_clamp_norm_of_a_vector_whose_norm_overflows_keeps_its_direction():
+    out = clamp_norm(np.array([1.5e308, -1.5e308, 0.0]), 1.0)
+    np.testing.assert_allclose(out, [math.sqrt(0.5), -math.sqrt(0.5), 0.0], rtol=1e-15)
+
+
+def test_clamp_norm_returns_the_same_array_within_the_limit_and_zeros_at_limit_zero():
+    v = np.array([3.0, 4.0, 0.0])
+    assert clamp_norm(v, 5.0) is v
+    np.testing.assert_array_equal(clamp_norm(v, 0.0), np.zeros(3))
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_clamp_norm_refuses_a_non_finite_vector(bad):
+    with pytest.raises(WEFilterError, match="finite vector"):
+        clamp_norm(np.array([bad, 0.0, 0.0]), 1.0)
+
+
+@settings(max_examples=400, deadline=None)
+@given(v=vec3, lim=limit)
+def test_clamp_norm_bound_holds_for_every_finite_input_without_warnings(v, lim):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = clamp_norm(v, lim)
+        assert np.isfinite(out).all()
+        assert vector_norm(out) <= lim or out is v
+        if vector_norm(v) <= lim:
+            assert out is v
+        else:
+            # never a sign flip, and a component grows in magnitude only by rounding
+            assert (np.sign(out) * np.sign(v) >= 0).all()
+            if lim >= 1e-300 and vector_norm(out) > 0.0:
+                cosine = float(_unit(out) @ _unit(v))
+                assert cosine >= 1.0 - 1e-12
+
+
+# ---------------------------------------------------------------- limit_change
+
+
+def test_limit_change_reaches_a_target_within_reach_exactly():
+    target = np.array([0.1, -0.2, 0.3])
+    np.testing.assert_array_equal(limit_change(np.zeros(3), target, 1.0), target)
+
+
+def test_limit_change_moves_max_change_along_the_segment():
+    out = limit_change(np.array([1.0, 0.0, 0.0]), np.array([1.0, 3.0, 4.0]), 0.5)
+    np.testing.assert_allclose(out, [1.0, 0.3, 0.4], rtol=1e-15)
+
+
+def test_limit_change_of_a_difference_that_overflows_keeps_its_direction():
+    out = limit_change(np.array([-1.5e308, 0.0, 0.0]), np.array([1.5e308, 0.0, 0.0]), 2.0)
+    assert out[0] == -1.5e308  # 2.0 is far below one unit in the last place of 1.5e308
+    out = limit_change(np.array([-1e308, 1e308, 0.0]), np.array([1e308, -1e308, 0.0]), 1e308)
+    np.testing.assert_allclose(out, [-1e308 + 1e308 / math.sqrt(2), 1e308 - 1e308 / math.sqrt(2),
+                                     0.0], rtol=1e-12)  # fmt: skip
+
+
+@settings(max_examples=400, deadline=None)
+@given(p=vec3, t=vec3, step=limit)
+def test_limit_change_bound_holds_for_every_finite_input_without_warnings(p, t, step):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = limit_change(p, t, step)
+        assert np.isfinite(out).all()
+        with np.errstate(over="ignore"):
+            moved = out - p
+            reach = t - p
+        assert np.isfinite(moved).all()
+        assert vector_norm(moved) <= step
+        if np.isfinite(reach).all() and vector_norm(reach) <= step:
+            np.testing.assert_array_equal(out, t)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    p=st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3).map(np.array),
+    t=st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3).map(np.array),
+    step=st.floats(1e-9, 1e3),
+)
+def test_limit_change_always_makes_progress_at_ordinary_magnitudes(p, t, step):
+    assume(vector_norm(t - p) > step)
+    out = limit_change(p, t, step)
+    assert vector_norm(out - p) == pytest.approx(step, rel=1e-9)
+    assert vector_norm(t - out) == pytest.approx(vector_norm(t - p) - step, rel=1e-9, abs=1e-9)
+
+
+# ---------------------------------------------------------------- RateLimits
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf])
+def test_rate_limits_refuse_a_negative_or_non_finite_limit(bad):
+    with pytest.raises(WEFilterError, match="must be a finite number >= 0"):
+        RateLimits(linear=bad)
+
+
+def test_stop_time_is_the_slower_part_and_zero_for_an_unlimited_part():
+    limits = RateLimits(linear=5.0, angular=10.0)
+    assert limits.stop_time_s([0.3, 0.4, 0.0, 0.0, 0.0, 2.0]) == pytest.approx(0.2)
+    assert RateLimits(linear=5.0).stop_time_s([0.0, 0.0, 0.0, 0.0, 0.0, 9.0]) == 0.0
+    assert not RateLimits().enabled
+
+
+# ---------------------------------------------------------------- TwistRateLimiter
+
+
+def test_first_command_starts_from_rest_with_the_longest_step():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0))
+    out = lim.step([1.0, 0.0, 0.0, 0.0, 0.0, -1.0], T0)
+    np.testing.assert_allclose(out.command, [2.0 * MAX_STEP_S, 0, 0, 0, 0, -4.0 * MAX_STEP_S])
+    assert out.limited
+
+
+def test_change_per_step_is_the_limit_times_the_interval_capped():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0))
+    lim.record(np.zeros(6), T0)
+    assert lim.step([1.0, 0, 0, 0, 0, 0], T0 + 10 * MS).command[0] == pytest.approx(0.02)
+    # a 1 s silence allows no more than MAX_STEP_S worth of change
+    later = lim.step([1.0, 0, 0, 0, 0, 0], T0 + 1010 * MS).command[0]
+    assert later == pytest.approx(0.02 + 2.0 * MAX_STEP_S)
+
+
+def test_a_clock_that_went_back_allows_no_change_and_restarts_from_the_new_time():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0))
+    lim.record(np.full(6, 0.5), T0)
+    back = lim.step(np.zeros(6), T0 - 5 * MS)
+    np.testing.assert_array_equal(back.command, np.full(6, 0.5))
+    nxt = lim.step(np.zeros(6), T0 + 5 * MS)  # 10 ms after the new reference
+    assert nxt.command[0] == pytest.approx(0.5 - 0.02 / math.sqrt(3))
+
+
+def test_direction_of_the_change_is_kept_per_part():
+    lim = TwistRateLimiter(RateLimits(linear=1.0, angular=1.0))
+    lim.record(np.zeros(6), T0)
+    out = lim.step([3.0, 4.0, 0.0, 0.0, 0.0, 0.0], T0 + 10 * MS).command
+    np.testing.assert_allclose(out[:3], [0.006, 0.008, 0.0])
+
+
+def test_a_limit_of_zero_passes_that_part_unchanged():
+    lim = TwistRateLimiter(RateLimits(linear=0.0, angular=1.0))
+    target = [5.0, 0.0, 0.0, 0.0, 0.0, 5.0]
+    out = lim.step(target, T0)
+    assert out.command[0] == 5.0
+    assert out.command[5] == pytest.approx(MAX_STEP_S)
+
+
+def test_new_limits_start_from_the_last_command_sent():
+    lim = TwistRateLimiter(RateLimits())
+    lim.step([1.0, 0, 0, 0, 0, 0], T0)
+    lim.limits = RateLimits(linear=1.0, angular=1.0)
+    assert lim.step(np.zeros(6), T0 + 10 * MS).command[0] == pytest.approx(0.99)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    start=st.lists(extreme, min_size=6, max_size=6).map(np.array),
+    targets=st.lists(st.lists(extreme, min_size=6, max_size=6).map(np.array), max_size=8),
+    gaps=st.lists(st.integers(-50 * MS, 200 * MS), min_size=8, max_size=8),
+    a_lin=st.floats(0.0, 1e6),
+    a_ang=st.floats(0.0, 1e6),
+)
+def test_limiter_bound_holds_for_extreme_commands_without_warnings(
+    start, targets, gaps, a_lin, a_ang
+):
+    lim = TwistRateLimiter(RateLimits(a_lin, a_ang))
+    lim.record(start, T0)
+    now = T0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for target, gap in zip(targets, gaps, strict=False):
+            prev, dt = lim.command, lim.step_s(now + gap)
+            now += gap
+            out = lim.step(target, now).command
+            assert np.isfinite(out).all()
+            with np.errstate(over="ignore"):
+                moved = out - prev
+            for part, a in ((slice(0, 3), a_lin), (slice(3, 6), a_ang)):
+                if a > 0.0:
+                    assert vector_norm(moved[part]) <= a * dt
+                else:
+                    np.testing.assert_array_equal(out[part], target[part])

@@ -1,0 +1,256 @@
+"""Output limits of the filter session: the norm of a velocity, and how fast a command may change.
+
+Units and frames. A twist is a ``(6,)`` array ``[vx, vy, vz, wx, wy, wz]``: linear velocity in
+m/s, then angular velocity in rad/s, in whatever frame the twist is expressed in (the session
+passes the input's frame through). The linear and the angular part are limited separately, each
+through the Euclidean norm of its 3-vector, so that every limit is the same in any frame rotated
+from the base frame. Times are integer nanoseconds on the caller's clock (the session's ``now_ns``).
+
+Rate limit (:class:`TwistRateLimiter`). Between two commands ``c_prev`` (sent at ``t_prev``) and
+``c`` (sent at ``t``), with ``dt = t - t_prev`` and the limits ``a_lin`` (m/s²), ``a_ang``
+(rad/s²)::
+
+    ‖c_lin - c_prev_lin‖ <= a_lin · min(dt, MAX_STEP_S)
+    ‖c_ang - c_prev_ang‖ <= a_ang · min(dt, MAX_STEP_S)
+
+``c`` is the target when the target is within that bound, else the point at the bound's distance
+from ``c_prev`` on the segment towards the target: the *direction of the change* is kept, so a
+command that ramps stays parallel to its target and a stop ramps along a straight line to zero.
+``dt`` is capped at :data:`MAX_STEP_S`, so that a long silence (a stop after the dead-man timeout,
+an input pause, a forward clock jump) never licenses one large step. The first command (nothing
+sent before: the arm is at rest, ``c_prev = 0``) takes ``dt = MAX_STEP_S``; a clock that went back
+gives ``dt = 0`` for that step (no change) and the clock's new value becomes the reference. A limit
+of 0 turns that part's rate limit off.
+
+Extreme values. Every function here takes any finite input, subnormal or near the largest float,
+without overflow, NaN or a numpy warning: norms come from ``math.hypot`` (no intermediate
+overflow), a vector whose scale factor would underflow is scaled through its largest component
+instead, a difference that overflows is taken in halves, and a result that rounding left one unit
+in the last place beyond its bound is nudged back inside it. So each bound holds exactly as
+computed in floating point (``math.hypot`` of the result, or of its difference with the previous
+command), for every finite input.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from we_filter.errors import WEFilterError
+
+__all__ = [
+    "MAX_STEP_S",
+    "MAX_STOP_RAMP_S",
+    "LimitedCommand",
+    "RateLimits",
+    "TwistRateLimiter",
+    "clamp_norm",
+    "limit_change",
+    "vector_norm",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+MAX_STEP_S = 1.0 / 30.0
+"""Longest interval (s) over which one change of the command is spread: one period of the hand
+tracker's 30 Hz camera. A 30-60 Hz source gets its full acceleration (a slower or jittery one a
+little less: the limit errs on the slow side), and no single step is ever larger than
+``a · MAX_STEP_S`` (0.167 m/s at 5 m/s², 0.333 rad/s at 10 rad/s²): not the first command from
+rest, not the first step of a stop after a silence, not a step after a forward clock jump."""
+
+MAX_STOP_RAMP_S = 0.15
+"""Longest stop ramp (s) a configuration may imply: ``max_linear / max_linear_accel`` and
+``max_angular / max_angular_accel`` must both stay within it (checked by
+``we_filter.parameters.SessionConfig``), so that a stop from the largest allowed speed ends well
+within a human's reaction time (about 0.2 s) after it begins."""
+
+# Nudging a result back inside its bound takes one or two steps of one unit in the last place; a
+# fixed ceiling keeps every call bounded (falling back to the always-admissible answer).
+_MAX_NUDGES = 64
+_SMALLEST_NORMAL = float(np.finfo(np.float64).tiny)
+
+
+def vector_norm(vec: npt.ArrayLike) -> float:
+    """Euclidean norm of a finite 1-D vector without intermediate overflow or underflow.
+
+    ``inf`` only when the norm itself exceeds the largest float (e.g. ``[1.5e308, 1.5e308]``).
+    """
+    return math.hypot(*np.asarray(vec, dtype=np.float64).reshape(-1).tolist())
+
+
+def clamp_norm(vec: npt.ArrayLike, limit: float) -> FloatArray:
+    """``vec`` scaled down so that its Euclidean norm is at most ``limit`` (direction kept).
+
+    Returns ``vec`` itself (the same object) when it is within the limit, zeros when ``limit`` is
+    0 (or not positive), else a new array with ``vector_norm(result) <= limit`` for every finite
+    ``vec`` and every ``limit >= 0``, subnormals and values near the largest float included; the
+    direction is kept to rounding (components far below the largest one, relative to the float
+    precision, may flush to zero). Raises :class:`WEFilterError` for a non-finite ``vec``.
+    """
+    v = np.asarray(vec, dtype=np.float64)
+    if not np.isfinite(v).all():
+        raise WEFilterError(f"clamp_norm needs a finite vector, got {v.tolist()}")
+    norm = vector_norm(v)
+    if norm <= limit:
+        return v
+    if not limit > 0.0:
+        return np.zeros_like(v)
+    factor = limit / norm  # 0 when the norm overflowed
+    if factor >= _SMALLEST_NORMAL:
+        scaled = v * factor
+    else:
+        # The factor lost its digits to underflow: scale through the largest component first.
+        # v / peak lies in [-1, 1] and its norm in [1, sqrt(n)], so limit / that norm is exact to
+        # rounding for every limit.
+        unit = v / float(np.max(np.abs(v)))
+        scaled = unit * (limit / vector_norm(unit))
+    for _ in range(_MAX_NUDGES):
+        if vector_norm(scaled) <= limit:
+            return scaled
+        scaled = np.nextafter(scaled, 0.0)
+    return np.zeros_like(v)
+
+
+def limit_change(previous: npt.ArrayLike, target: npt.ArrayLike, max_change: float) -> FloatArray:
+    """``target``, or the point ``max_change`` away from ``previous`` on the way to it.
+
+    The result ``c`` satisfies ``vector_norm(c - previous) <= max_change`` (as computed) for every
+    finite ``previous``, ``target`` and ``max_change >= 0``; it equals ``target`` when the target
+    is within reach, and otherwise lies on the segment from ``previous`` towards ``target``.
+    """
+    p = np.asarray(previous, dtype=np.float64)
+    t = np.asarray(target, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        delta = t - p
+    if np.isfinite(delta).all():
+        step = clamp_norm(delta, max_change)
+        if step is delta:
+            return t.copy()
+    else:
+        # The difference exceeds the largest float, so it is far beyond any finite max_change;
+        # its halves cannot overflow and give the same direction.
+        step = 2.0 * clamp_norm(0.5 * t - 0.5 * p, 0.5 * max_change)
+    with np.errstate(over="ignore", invalid="ignore"):
+        command = p + step
+        for _ in range(_MAX_NUDGES):
+            moved = command - p
+            if np.isfinite(moved).all() and vector_norm(moved) <= max_change:
+                return command
+            command = np.nextafter(command, p)
+    return p.copy()
+
+
+@dataclass(frozen=True, slots=True)
+class RateLimits:
+    """Acceleration limits of a twist: ``linear`` (m/s²) and ``angular`` (rad/s²); 0 turns off.
+
+    Raises :class:`WEFilterError` for a negative or non-finite limit.
+    """
+
+    linear: float = 0.0
+    angular: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("linear", "angular"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+                raise WEFilterError(f"rate limit {name}={value!r} must be a finite number >= 0")
+
+    @property
+    def enabled(self) -> bool:
+        """True when at least one part is rate limited."""
+        return self.linear > 0.0 or self.angular > 0.0
+
+    def stop_time_s(self, twist: npt.ArrayLike) -> float:
+        """Time (s) a stop ramp from ``twist`` to zero takes at these limits: the larger of
+        ``‖v‖ / linear`` and ``‖ω‖ / angular``; a part without a limit stops at once (0 s)."""
+        vec = np.asarray(twist, dtype=np.float64)
+        times = [0.0]
+        for part, limit in ((vec[:3], self.linear), (vec[3:], self.angular)):
+            if limit > 0.0:
+                times.append(vector_norm(part) / limit)
+        return max(times)
+
+    def stop_time_ns(self, twist: npt.ArrayLike) -> int:
+        """:meth:`stop_time_s` in integer nanoseconds, rounded up (never shorter than the ramp)."""
+        return math.ceil(self.stop_time_s(twist) * 1e9)
+
+
+@dataclass(frozen=True, slots=True)
+class LimitedCommand:
+    """One step of :class:`TwistRateLimiter`: the command to send, and whether the limit changed
+    it (``limited``: the command is not the target)."""
+
+    command: FloatArray
+    limited: bool
+
+
+class TwistRateLimiter:
+    """Bounds the change of a twist command per step (module docstring); remembers the last one.
+
+    ``limits`` may be replaced at any time (a parameter change); the remembered command and time
+    are kept, so that turning the limit on while the arm moves starts from what it was sent.
+    """
+
+    def __init__(self, limits: RateLimits, max_step_s: float = MAX_STEP_S) -> None:
+        if not (math.isfinite(max_step_s) and max_step_s > 0.0):
+            raise WEFilterError(f"max_step_s={max_step_s!r} must be a finite number > 0")
+        self.limits = limits
+        self._max_step_ns = round(max_step_s * 1e9)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to rest: the last command is zero and there is no previous time."""
+        self._command: FloatArray = np.zeros(6)
+        self._time_ns: int | None = None
+
+    @property
+    def command(self) -> FloatArray:
+        """The last command sent (a copy; zeros before the first)."""
+        return self._command.copy()
+
+    @property
+    def time_ns(self) -> int | None:
+        """When the last command was sent (None before the first)."""
+        return self._time_ns
+
+    def step_s(self, now_ns: int) -> float:
+        """The interval ``min(dt, MAX_STEP_S)`` (s) the next step at ``now_ns`` may use."""
+        if self._time_ns is None:
+            return self._max_step_ns / 1e9
+        return min(max(now_ns - self._time_ns, 0), self._max_step_ns) / 1e9
+
+    def propose(self, target: npt.ArrayLike, now_ns: int) -> LimitedCommand:
+        """The command :meth:`step` would send at ``now_ns`` for ``target``, remembering nothing
+        (the caller decides whether to send it, then records what it sent)."""
+        goal = np.asarray(target, dtype=np.float64).reshape(6)
+        dt = self.step_s(now_ns)
+        parts = []
+        for part, limit in ((slice(0, 3), self.limits.linear), (slice(3, 6), self.limits.angular)):
+            if limit > 0.0:
+                parts.append(limit_change(self._command[part], goal[part], limit * dt))
+            else:
+                parts.append(goal[part].copy())
+        command = np.concatenate(parts)
+        return LimitedCommand(command, bool((command != goal).any()))
+
+    def step(self, target: npt.ArrayLike, now_ns: int) -> LimitedCommand:
+        """The command to send at ``now_ns`` for ``target`` (a finite ``(6,)`` twist), remembered
+        as sent."""
+        proposed = self.propose(target, now_ns)
+        self.record(proposed.command, now_ns)
+        return proposed
+
+    def record(self, command: npt.ArrayLike, now_ns: int) -> None:
+        """Remember ``command`` as sent at ``now_ns`` (when the caller sent something else than
+        :meth:`step` gave: a velocity clamp, a stop deadline)."""
+        self._command = np.array(command, dtype=np.float64).reshape(6)
+        self._time_ns = int(now_ns)
+
+    def stop_time_ns(self, command: npt.ArrayLike | None = None) -> int:
+        """Time (ns, rounded up) a stop ramp takes at the current limits from ``command``
+        (default: the last command sent)."""
+        return self.limits.stop_time_ns(self._command if command is None else command)
