@@ -10,8 +10,10 @@ imported (the launch_testing tests in tests/ros run them for real in the ROS 2 i
 from __future__ import annotations
 
 import ast
+import importlib.util
 import re
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 import yaml
@@ -27,7 +29,7 @@ def _all_launch_files(workspace) -> list[tuple[object, Path]]:
 
 
 def test_the_pipeline_launch_files_exist(workspace):
-    assert (workspace.package("sim_robot").path / "launch" / "teleop_sim.launch.py").is_file()
+    assert (workspace.package("we_bringup").path / "launch" / "teleop_sim.launch.py").is_file()
     assert (workspace.package("we_filter").path / "launch" / "replay.launch.py").is_file()
 
 
@@ -103,8 +105,35 @@ def test_every_parameter_file_a_launch_file_names_exists(workspace):
 def workspace_launch_nodes(workspace, path: Path):
     for package in workspace.packages:
         if path in package.launch_references:
-            return package.launch_references[path].nodes
+            nodes = package.launch_references[path].nodes
+            described = _described_nodes(path)
+            if described is None:
+                return nodes
+            # Built from we_bringup.pipeline: the Node(...) call has no literals; check what it
+            # is given (teleop_sim.launch.py's node_entries, importable without launch).
+            return tuple(n for n in nodes if n.package is not None) + described
     raise KeyError(path)
+
+
+def _described_nodes(path: Path):
+    """The nodes of a launch file that defines `node_entries()` (None if it does not)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    if "node_entries" not in {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}:
+        return None
+    spec = importlib.util.spec_from_file_location(f"_launch_{path.stem.split('.')[0]}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return tuple(
+        _DescribedNode(package=entry[0], executable=entry[1], name=entry[2], line=0)
+        for entry in module.node_entries()
+    )
+
+
+class _DescribedNode(NamedTuple):
+    package: str
+    executable: str
+    name: str | None
+    line: int
 
 
 def _compose(workspace) -> dict:

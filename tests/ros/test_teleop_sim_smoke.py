@@ -1,4 +1,4 @@
-"""Smoke test of teleop_sim.launch.py on real ROS 2: headless, a video file as the hand input.
+"""Smoke test of teleop_sim.launch.py (we_bringup) on real ROS 2: headless, a video as the hand.
 
 All four nodes come up in /teleop, the human and robot twists reach the filter, and the filtered
 twist flows to the simulated arm. Runs through launch_testing in the ROS 2 Jazzy image
@@ -76,7 +76,8 @@ def _write_video(path: Path) -> Path:
 def generate_test_description():
     work = Path(tempfile.mkdtemp(prefix="we_filter_smoke_"))
     video = _write_video(work / "hand.avi")
-    launch_file = Path(get_package_share_directory("sim_robot")) / "launch" / "teleop_sim.launch.py"
+    share = Path(get_package_share_directory("we_bringup"))
+    launch_file = share / "launch" / "teleop_sim.launch.py"
     description = LaunchDescription(
         [
             IncludeLaunchDescription(

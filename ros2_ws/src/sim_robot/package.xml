@@ -7,9 +7,10 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- Not a rosdep key at the needed version, so installed by pip, pinned in requirements.txt
-       (`make setup`, and the pip step of docker/Dockerfile): pybullet==3.2.7, which ships
+  <!-- A pip-backed rosdep key; the version is pinned in requirements.txt (`make setup`, and the
+       pip step of docker/Dockerfile, which skips the key in rosdep): pybullet==3.2.7, which ships
        pybullet_data (the Panda, table and tray models). -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -23,16 +24,18 @@
   <exec_depend>we_filter</exec_depend>
   <exec_depend>robot_policy</exec_depend>
 
-  <!-- launch/: sim_robot.launch.py, and teleop_sim.launch.py, the whole pipeline (so sim_robot,
-       the top of the dependency graph, also runs hand_tracker) -->
+  <!-- launch/sim_robot.launch.py (the whole pipeline is we_bringup's teleop_sim.launch.py) -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>
-  <exec_depend>hand_tracker</exec_depend>
 
+  <!-- test/conftest.py: the node-test fixtures (real rclpy, DDS isolation) -->
+  <!-- we_common: node_main (every executable's main) and, in the tests, the rclpy fixtures -->
+  <exec_depend>we_common</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-yaml</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
   <!-- tests/ros (launch_testing in the ROS 2 image) -->
   <test_depend>launch_testing</test_depend>
   <test_depend>ament_index_python</test_depend>

@@ -7,15 +7,38 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the project's packages: pipeline.py and summary.py (we_filter), video.py (hand_tracker's
+       MediaPipe detector), runner.py (we_common.dds); the pipeline runs the executables of all
+       four node packages -->
   <exec_depend>we_common</exec_depend>
   <exec_depend>we_filter</exec_depend>
   <exec_depend>hand_tracker</exec_depend>
   <exec_depend>robot_policy</exec_depend>
   <exec_depend>sim_robot</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <!-- relay_node.py: the parameter descriptors -->
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- the recorder and the player import the message classes of what they move on demand -->
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- A pip-backed rosdep key; the version is pinned in requirements.txt. -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- launch/teleop_sim.launch.py -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>tf2_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -11,28 +11,33 @@ Topics (node-relative; the launch file uses namespace ``/teleop``):
 * service ``~/reset`` (std_srvs/Trigger): a new episode with the next seed.
 
 A wall-clock timer advances the simulation one control tick per ``1 / (control_hz x
-real_time_factor)`` s and publishes the state after each tick.
+real_time_factor)`` s and publishes the state after each tick. Ticks that a slow one delayed (a
+camera render takes longer than a control period) run on the next call
+(:class:`sim_robot.pacing.TickPacer`), so simulated time keeps up with the wall clock.
 """
 
 from __future__ import annotations
 
 import array
 import json
+import time
 
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float64, Header, String
 from std_srvs.srv import Trigger
+from we_common.node_main import spin_node
 from we_filter.we_filter_node import descriptor
 
 from sim_robot.config import BASE_FRAME
 from sim_robot.errors import SimRobotError
+from sim_robot.pacing import TickPacer
 from sim_robot.parameters import PARAMETERS, settings_from_parameters
 from sim_robot.session import SimSession, SimTick
 from sim_robot.sim import PandaSim
@@ -72,7 +77,12 @@ class SimRobotNode(Node):
         )
         self._reset_srv = self.create_service(Trigger, "~/reset", self._on_reset)
         period = settings.sim.control_period / settings.real_time_factor
-        self._timer = self.create_timer(period, self._on_tick)
+        self._pacer = TickPacer(period)
+        # The steady clock, not the node's: with use_sim_time the ROS clock would wait for the
+        # /clock that only these ticks publish (and a jump of n periods fires a timer once).
+        self._timer = self.create_timer(
+            period, self._on_tick, clock=RosClock(clock_type=ClockType.STEADY_TIME)
+        )
         self.create_subscription(
             TwistStamped, "filtered_twist", self._on_twist, qos_profile_sensor_data
         )
@@ -129,12 +139,20 @@ class SimRobotNode(Node):
     # -- outputs -----------------------------------------------------------------------------------
 
     def _on_tick(self) -> None:
-        try:
-            tick = self._session.tick()
-        except SimRobotError as err:
-            self.get_logger().error(f"simulation tick failed: {err}", throttle_duration_sec=1.0)
-            return
-        self._publish(tick)
+        dropped = self._pacer.dropped
+        for _ in range(self._pacer.due(time.monotonic())):
+            try:
+                tick = self._session.tick()
+            except SimRobotError as err:
+                self.get_logger().error(f"simulation tick failed: {err}", throttle_duration_sec=1.0)
+                return
+            self._publish(tick)
+        if self._pacer.dropped > dropped:
+            self.get_logger().warning(
+                f"simulation fell {self._pacer.dropped - dropped} ticks behind the wall clock: "
+                "skipped them",
+                throttle_duration_sec=_LOG_THROTTLE_S,
+            )
 
     def _publish(self, tick: SimTick) -> None:
         if self._clock_pub is not None:
@@ -180,15 +198,6 @@ class SimRobotNode(Node):
         super().destroy_node()
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimRobotNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console script: spin the node until shutdown; status 1 when its start-up is refused."""
+    return spin_node(SimRobotNode, name="sim_robot", refused=(SimRobotError,), args=args)

@@ -1,4 +1,4 @@
-"""The sim_robot node through rclpy (the in-memory double where rclpy is missing)."""
+"""The sim_robot node on real rclpy (the fixtures of we_common.testing)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 from sim_robot import SimRobotError
-from sim_robot.sim_robot_node import SimRobotNode
+from sim_robot.sim_robot_node import SimRobotNode, main
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
@@ -134,6 +134,24 @@ def test_clock_and_camera_are_published_when_asked(make_node, probe, spin_until)
     assert len(image.data) == 32 * 24 * 3
 
 
+def test_the_simulation_ticks_on_the_wall_clock_even_on_simulated_time(
+    make_node, probe, spin_until
+):
+    # The node is the clock source: a tick timer on its own ROS clock (use_sim_time) would wait
+    # for a /clock that only its ticks publish, and a /clock jump of several periods would fire
+    # it once (rcl) yet stand for several ticks of simulated time.
+    overrides = [
+        *FAST,
+        Parameter("publish_clock", value=True),
+        Parameter("use_sim_time", value=True),
+    ]
+    make_node(SimRobotNode, namespace="/teleop", parameter_overrides=overrides)
+    got = probe.got
+    assert spin_until(lambda: len(got["clock"]) >= 3 and got["pose"])
+    stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in got["clock"]]
+    assert stamps[1] - stamps[0] == pytest.approx(1e9 / 60, abs=1)
+
+
 def test_parameter_out_of_its_range_is_refused_at_start(make_node):
     with pytest.raises(Exception, match="max_linear_speed"):
         make_node(SimRobotNode, parameter_overrides=[Parameter("max_linear_speed", value=50.0)])
@@ -142,3 +160,12 @@ def test_parameter_out_of_its_range_is_refused_at_start(make_node):
 def test_inconsistent_parameters_are_refused_with_a_clear_message(make_node):
     with pytest.raises(SimRobotError, match="divide"):
         make_node(SimRobotNode, parameter_overrides=[Parameter("control_hz", value=100.0)])
+
+
+def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
+    status = main(["sim_robot_node", "--ros-args", "-p", "control_hz:=60"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert "refusing to start" in err
+    assert "control_hz" in err
+    assert "Traceback" not in err

@@ -1,0 +1,87 @@
+"""The fault matrix's own logic without running it: its cases, its verdicts, its command line.
+
+The live matrix itself runs in tests/live/test_fault_matrix.py (real processes, real rclpy).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from we_bringup import fault_matrix
+from we_bringup.fault_matrix import CASES, CaseResult, main, stop_bound_s
+from we_bringup.safety_audit import KINDS, AuditLimits
+from we_filter.parameters import SessionConfig
+
+LIMITS = AuditLimits.from_parameters(SessionConfig().as_parameters())
+
+
+def result(**changes) -> CaseResult:
+    base = {
+        "name": "x",
+        "description": "",
+        "counts": dict.fromkeys(KINDS, 0),
+        "time_to_stop_s": 0.1,
+        "stop_bound_s": 0.2,
+        "time_to_recover_s": 1.0,
+        "recover_bound_s": 2.0,
+        "messages": {},
+        "problems": [],
+    }
+    return CaseResult(**{**base, **changes})
+
+
+def test_every_fault_of_the_brief_has_a_case_with_a_unique_name():
+    names = [spec.name for spec in CASES]
+    assert len(set(names)) == len(names)
+    groups = {spec.group for spec in CASES}
+    assert groups == {"filter", "pipeline", "camera"}
+    assert {spec.kill for spec in CASES if spec.kill} == {
+        "hand_tracker",
+        "robot_policy",
+        "we_filter",
+        "sim_robot",
+    }
+    for needed in ("lossy_human", "lossy_robot", "planner_delay", "burst", "cpu_hog", "sim_time"):
+        assert any(needed in name for name in names), needed
+
+
+def test_a_case_within_its_bounds_and_without_unsafe_outputs_passes():
+    assert result().failures() == []
+    assert result().to_json()["pass"] is True
+
+
+@pytest.mark.parametrize(
+    ("changes", "words"),
+    [
+        ({"counts": {**dict.fromkeys(KINDS, 0), "stale": 2}}, "2 unsafe outputs"),
+        ({"time_to_stop_s": 0.25}, "stopped 0.250 s"),
+        ({"time_to_recover_s": None}, "did not recover"),
+        ({"time_to_recover_s": 2.5}, "recovered 2.500 s"),
+        ({"problems": ["exit: we_filter: exit status 1"]}, "exit status 1"),
+    ],
+)
+def test_a_case_fails_on_an_unsafe_output_a_bound_exceeded_or_a_problem(changes, words):
+    failures = result(**changes).failures()
+    assert any(words in f for f in failures), failures
+    assert result(**changes).to_json()["pass"] is False
+
+
+def test_stop_bounds_add_the_timeout_the_ramp_the_watchdog_and_the_margin():
+    ramp = LIMITS.stop_ramp_s + LIMITS.watchdog_period_s + fault_matrix.STOP_MARGIN_S
+    assert stop_bound_s(LIMITS, "human") == pytest.approx(0.2 + ramp)
+    assert stop_bound_s(LIMITS, "robot") == pytest.approx(0.2 + 1 / 30 + ramp)
+    assert stop_bound_s(LIMITS, "jump") == pytest.approx(ramp)
+
+
+def test_we_faults_lists_its_cases(capsys):
+    assert main(["--list"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
+    assert listed == [spec.name for spec in CASES]
+
+
+def test_we_faults_refuses_an_unknown_case_with_status_1(capsys, tmp_path):
+    assert main(["--case", "no_such_case", "--out", str(tmp_path)]) == 1
+    summary = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert summary["name"] == "faults.summary"
+    assert "no_such_case" in summary["error"]

@@ -1,0 +1,766 @@
+"""``we_pipeline``: the WE-Filter pipeline as separate processes, without ``ros2 launch``.
+
+Usage::
+
+    we_pipeline [--duration S] [--out DIR] [--overwrite] [--video PATH|INDEX] [--hands DIR]
+                [--mode MODE] [--no-loop] [--gui] [--use-sim-time] [--param NODE:NAME:=VALUE]
+                [--no-record] [--no-isolate]
+    we_pipeline --summarize BAG
+
+It starts the nodes of :data:`we_bringup.pipeline.PIPELINE` (and the recorder ``we_record``) as
+child processes with the arguments ``ros2 run`` would pass (:func:`node_command`), runs for
+``--duration`` seconds or until Ctrl-C / SIGTERM, stops them (:meth:`ProcessGroup.stop`: SIGINT,
+SIGTERM to what still runs 15 s later, SIGKILL 5 s after that, each escalation printed), checks
+every exit status and prints the summary of the bag (:mod:`we_bringup.summary`). Files, under
+``--out`` (default ``out/pipeline``): ``bag/`` (rosbag2, mcap), ``logs/<process>.log`` (each
+process's stdout and stderr), ``hand.avi`` (the generated hand video) and ``summary.json``.
+
+Executables come from the ament index (``<prefix>/lib/<package>/<executable>``, a sourced colcon
+install), else from the directory of this interpreter (a venv with the packages pip-installed),
+else from ``PATH``; parameter files from ``<share>/<package>/config``, else from the package's
+source tree (an editable install: ``ros2_ws/src/<package>/config``).
+
+DDS: unless ``--no-isolate``, the run gets a private ROS domain with localhost-only discovery
+(:func:`we_common.dds.isolate`), which the children inherit; ``--no-isolate`` keeps the
+environment's ``ROS_DOMAIN_ID`` and discovery settings, so that other ROS 2 tools (``ros2 topic
+echo``, Foxglove) on that domain see the pipeline.
+
+Children run in their own session (a Ctrl-C in the terminal reaches only the runner, which then
+stops them in order: the nodes, then the recorder, so the bag holds their last messages) and get
+SIGTERM from the kernel if the runner dies (``PR_SET_PDEATHSIG``). Exit status: 0 when every
+process exited 0 and the bag (if recorded) was summarised; 1 otherwise; 2 for a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import ctypes
+import importlib.util
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from we_bringup.errors import BringupError
+from we_bringup.pipeline import (
+    PIPELINE,
+    RECORDER,
+    NodeDescription,
+    ParameterValue,
+    Pipeline,
+    format_parameter_value,
+)
+from we_bringup.stop_signal import StopFlag
+
+__all__ = [
+    "DEFAULT_OUT",
+    "PROG",
+    "ExitReport",
+    "PreparedRun",
+    "ProcessCommand",
+    "ProcessGroup",
+    "RunOptions",
+    "find_executable",
+    "find_params_file",
+    "main",
+    "node_command",
+    "parse_args",
+    "prepare",
+]
+
+PROG = "we_pipeline"
+DEFAULT_OUT = Path("out/pipeline")
+SIGINT_TIMEOUT_S = 15.0  # a node shuts down in well under a second; MediaPipe may take a few
+SIGTERM_TIMEOUT_S = 5.0
+SIGKILL_TIMEOUT_S = 5.0
+POLL_S = 0.05
+_PR_SET_PDEATHSIG = 1
+
+
+# ---------------------------------------------------------------------- command lines
+
+
+@dataclass(frozen=True, slots=True)
+class ProcessCommand:
+    """One process: its label, what it runs, and the parameters its command line sets."""
+
+    label: str
+    package: str
+    executable: str
+    argv: tuple[str, ...]
+    params_files: tuple[Path, ...]
+    parameters: Mapping[str, ParameterValue]
+
+
+def _ament(function_name: str, package: str) -> Path | None:
+    """An ament_index_python lookup, None when the package is not in an ament index."""
+    try:
+        from ament_index_python import packages
+    except ImportError:
+        return None
+    try:
+        return Path(getattr(packages, function_name)(package))
+    except (LookupError, OSError, ValueError):  # not indexed, or AMENT_PREFIX_PATH unset
+        return None
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """``<prefix>/lib/<package>/<executable>`` of the ament index, else this interpreter's
+    directory, else ``PATH``; :class:`BringupError` when none has it."""
+    prefix = _ament("get_package_prefix", package)
+    candidates = [prefix / "lib" / package / executable] if prefix is not None else []
+    candidates.append(Path(sys.executable).parent / executable)
+    for candidate in candidates:
+        if candidate.is_file() and os.access(candidate, os.X_OK):
+            return candidate
+    found = shutil.which(executable)
+    if found is not None:
+        return Path(found)
+    raise BringupError(
+        f"no executable {executable!r} of package {package!r}: not in the ament index, not in "
+        f"{Path(sys.executable).parent}, not on PATH (install the package: make setup, or "
+        "colcon build and source install/setup.bash)"
+    )
+
+
+def find_params_file(package: str, filename: str) -> Path:
+    """``<share>/<package>/config/<filename>`` of the ament index, else ``config/<filename>``
+    beside the package's source (an editable install), else in the share directory of the
+    install prefix the package was imported from (a colcon install that was not sourced)."""
+    share = _ament("get_package_share_directory", package)
+    candidates = [share / "config" / filename] if share is not None else []
+    spec = importlib.util.find_spec(package)
+    if spec is not None and spec.submodule_search_locations:
+        module_dir = Path(next(iter(spec.submodule_search_locations)))
+        candidates.append(module_dir.parent / "config" / filename)
+        # <prefix>/lib/pythonX.Y/site-packages/<package>: the prefix is four levels up.
+        if len(module_dir.parents) > 3:
+            prefix = module_dir.parents[3]
+            candidates.append(prefix / "share" / package / "config" / filename)
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise BringupError(
+        f"no parameter file {filename!r} of package {package!r} (looked in "
+        f"{', '.join(str(c) for c in candidates) or 'nowhere: the package is not installed'})"
+    )
+
+
+def node_command(
+    node: NodeDescription,
+    arguments: Mapping[str, str],
+    *,
+    namespace: str,
+    placeholders: Mapping[str, str] | None = None,
+    extra_parameters: Mapping[str, ParameterValue] | None = None,
+) -> ProcessCommand:
+    """The command line of ``node``: ``EXE [ARGS] --ros-args -r __ns:=NS [-r __node:=NAME]
+    [--params-file FILE] [-p NAME:=VALUE ...] [-r FROM:=TO ...]``, as ``ros2 run`` passes it.
+
+    ``arguments`` are the launch argument values; ``placeholders`` fill the node's positional
+    arguments; ``extra_parameters`` come after the description's own overrides (and win).
+    """
+    try:
+        words = [a.format(**(placeholders or {})) for a in node.arguments]
+    except KeyError as err:
+        raise BringupError(
+            f"{node.label}: no value for the placeholder {err} of its arguments"
+        ) from err
+    ros_args = ["--ros-args", "-r", f"__ns:={namespace}"]
+    if node.name is not None:
+        ros_args += ["-r", f"__node:={node.name}"]
+    files = ()
+    if node.params_file is not None:
+        files = (find_params_file(node.package, node.params_file),)
+        ros_args += ["--params-file", str(files[0])]
+    parameters = node.resolved_parameters(arguments)
+    parameters.update(extra_parameters or {})
+    for name, value in parameters.items():
+        ros_args += ["-p", f"{name}:={format_parameter_value(value)}"]
+    for source, target in node.remaps:
+        ros_args += ["-r", f"{source}:={target}"]
+    executable = find_executable(node.package, node.executable)
+    return ProcessCommand(
+        label=node.label,
+        package=node.package,
+        executable=node.executable,
+        argv=(str(executable), *words, *ros_args),
+        params_files=files,
+        parameters=parameters,
+    )
+
+
+# ---------------------------------------------------------------------- processes
+
+
+@dataclass(frozen=True, slots=True)
+class ExitReport:
+    """How a process ended: ``returncode`` (negative: killed by that signal), the last signal
+    the stop had to send (``SIGINT``, or ``SIGTERM``/``SIGKILL`` after a timeout; None when it
+    had exited already) and the seconds from that first signal to its exit."""
+
+    label: str
+    returncode: int
+    signal_sent: str | None
+    stop_seconds: float | None
+
+    @property
+    def clean(self) -> bool:
+        """Exit status 0 after at most a SIGINT."""
+        return self.returncode == 0 and self.signal_sent in (None, "SIGINT")
+
+    def describe(self) -> str:
+        status = (
+            f"killed by {signal.Signals(-self.returncode).name}"
+            if self.returncode < 0
+            else f"exit status {self.returncode}"
+        )
+        if self.signal_sent is None:
+            return f"{self.label}: {status} (had exited before the stop)"
+        return f"{self.label}: {status} after {self.signal_sent}, {self.stop_seconds:.2f} s"
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the runner dies (Linux; elsewhere a no-op)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+class ProcessGroup:
+    """Starts, signals, restarts and stops the processes of ``commands``; a context manager
+    whose exit stops whatever still runs (:meth:`stop`).
+
+    Each process writes stdout and stderr to ``log_dir/<label>.log`` (appended on a restart).
+    ``env`` is the whole environment of the children (pass all of it: the ROS wheels'
+    bootstrapper needs ``LD_LIBRARY_PATH`` beside its marker variable). Only the processes
+    started here are ever signalled, by their process id.
+    """
+
+    def __init__(
+        self, commands: Sequence[ProcessCommand], *, env: Mapping[str, str], log_dir: Path
+    ) -> None:
+        labels = [c.label for c in commands]
+        if len(set(labels)) != len(labels):
+            raise BringupError(f"process labels repeat: {labels}")
+        self.commands = {c.label: c for c in commands}
+        self.env = {**env, "PYTHONUNBUFFERED": "1"}
+        self.log_dir = log_dir
+        self._processes: dict[str, subprocess.Popen[bytes]] = {}
+        self._logs: dict[str, IO[bytes]] = {}
+        self.started_at: dict[str, float] = {}  # time.monotonic() of each (re)start
+        self.history: list[ExitReport] = []  # processes that ended before a stop (killed, ...)
+
+    # -- queries ----------------------------------------------------------------------------------
+
+    def log_path(self, label: str) -> Path:
+        return self.log_dir / f"{label}.log"
+
+    def process(self, label: str) -> subprocess.Popen[bytes]:
+        """The running (or last) process of ``label``."""
+        if label not in self._processes:
+            raise BringupError(f"process {label!r} was not started (known: {list(self.commands)})")
+        return self._processes[label]
+
+    def running(self) -> list[str]:
+        """The labels whose process has not exited."""
+        return [label for label, p in self._processes.items() if p.poll() is None]
+
+    def exited(self) -> dict[str, int]:
+        """Label to exit status of the processes that have exited (and not been restarted)."""
+        return {label: p.returncode for label, p in self._processes.items() if p.poll() is not None}
+
+    # -- starting ---------------------------------------------------------------------------------
+
+    def start(self, labels: Iterable[str] | None = None) -> None:
+        """Start ``labels`` (default: every command, in order)."""
+        for label in labels if labels is not None else list(self.commands):
+            self._start(label)
+
+    def _start(self, label: str) -> subprocess.Popen[bytes]:
+        if label not in self.commands:
+            raise BringupError(f"no process {label!r} (known: {', '.join(self.commands)})")
+        old = self._processes.get(label)
+        if old is not None and old.poll() is None:
+            raise BringupError(f"process {label!r} runs already (pid {old.pid})")
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log = self._logs.get(label)
+        if log is None:
+            log = self._logs[label] = open(self.log_path(label), "ab")  # noqa: SIM115
+        command = self.commands[label]
+        log.write(f"\n=== {time.strftime('%H:%M:%S')} {' '.join(command.argv)}\n".encode())
+        log.flush()
+        process = subprocess.Popen(
+            command.argv,
+            env=self.env,
+            stdin=subprocess.DEVNULL,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            preexec_fn=_die_with_parent,
+        )
+        self._processes[label] = process
+        self.started_at[label] = time.monotonic()
+        return process
+
+    def restart(self, label: str) -> subprocess.Popen[bytes]:
+        """Start ``label`` again with the same command (its previous process must have ended)."""
+        old = self.process(label)
+        if old.poll() is None:
+            raise BringupError(f"process {label!r} still runs (pid {old.pid}); stop it first")
+        self.history.append(ExitReport(label, old.returncode, None, None))
+        return self._start(label)
+
+    # -- signals ----------------------------------------------------------------------------------
+
+    def kill(self, label: str, sig: int = signal.SIGKILL, timeout_s: float = 10.0) -> int:
+        """Send ``sig`` to ``label`` and wait (at most ``timeout_s``) for it to exit; its status."""
+        process = self.process(label)
+        if process.poll() is None:
+            process.send_signal(sig)
+        try:
+            return process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired as err:
+            raise BringupError(
+                f"{label} (pid {process.pid}) still runs {timeout_s} s after "
+                f"{signal.Signals(sig).name}"
+            ) from err
+
+    def stop(
+        self,
+        labels: Iterable[str] | None = None,
+        *,
+        sigint_timeout_s: float = SIGINT_TIMEOUT_S,
+        sigterm_timeout_s: float = SIGTERM_TIMEOUT_S,
+        report=print,
+    ) -> list[ExitReport]:
+        """Stop ``labels`` (default: all) together: SIGINT, then SIGTERM to those still running
+        after ``sigint_timeout_s``, then SIGKILL after ``sigterm_timeout_s`` more; ``report``
+        (default ``print``) is told of every escalation. One report per process, in order."""
+        chosen = [label for label in (labels if labels is not None else self._processes)]
+        processes = {label: self.process(label) for label in chosen}
+        sent: dict[str, str | None] = {}
+        signalled_at: dict[str, float] = {}
+        exited_at: dict[str, float] = {}
+        for label, process in processes.items():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+                sent[label], signalled_at[label] = "SIGINT", time.monotonic()
+            else:
+                sent[label] = None
+        for sig, timeout in (
+            (signal.SIGTERM, sigint_timeout_s),
+            (signal.SIGKILL, sigterm_timeout_s),
+            (None, SIGKILL_TIMEOUT_S),
+        ):
+            deadline = time.monotonic() + timeout
+            while time.monotonic() < deadline:
+                for label, process in processes.items():
+                    if label not in exited_at and process.poll() is not None:
+                        exited_at[label] = time.monotonic()
+                if all(p.poll() is not None for p in processes.values()):
+                    break
+                time.sleep(POLL_S)
+            alive = [label for label, p in processes.items() if p.poll() is None]
+            if not alive:
+                break
+            if sig is None:
+                report(f"{PROG}: {', '.join(alive)} did not exit even after SIGKILL")
+                break
+            report(
+                f"{PROG}: {', '.join(alive)} still running {timeout:g} s after "
+                f"{sent[alive[0]]}: sending {sig.name}"
+            )
+            for label in alive:
+                processes[label].send_signal(sig)
+                sent[label] = sig.name
+        reports = []
+        for label, process in processes.items():
+            returncode = process.poll()
+            end = exited_at.get(label, time.monotonic())
+            start = signalled_at.get(label)
+            reports.append(
+                ExitReport(
+                    label,
+                    returncode if returncode is not None else -int(signal.SIGKILL),
+                    sent[label],
+                    None if start is None else end - start,
+                )
+            )
+        return reports
+
+    def close(self) -> list[ExitReport]:
+        """Stop every process still running, close the logs; the stop's reports."""
+        try:
+            running = self.running()
+            return self.stop(running) if running else []
+        finally:
+            for log in self._logs.values():
+                log.close()
+            self._logs.clear()
+
+    def __enter__(self) -> ProcessGroup:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# ---------------------------------------------------------------------- a run
+
+
+@dataclass(frozen=True, slots=True)
+class RunOptions:
+    """What ``we_pipeline`` runs (its command-line options)."""
+
+    out: Path = DEFAULT_OUT
+    video: str | None = None  # a video file, image folder or camera index; None: generate one
+    hands: Path | None = None  # photographs for the generated video (default: ../shared/...)
+    mode: str = "we"
+    loop: bool = True
+    gui: bool = False
+    use_sim_time: bool = False
+    record: bool = True
+    isolate: bool = True
+    overwrite: bool = False
+    parameters: Mapping[str, Mapping[str, ParameterValue]] = field(default_factory=dict)
+    video_seconds: float = 4.0
+
+
+@dataclass(frozen=True, slots=True)
+class PreparedRun:
+    """Everything a run needs before its first process starts."""
+
+    commands: tuple[ProcessCommand, ...]  # the recorder (if any) first, then the nodes
+    env: dict[str, str]
+    out: Path
+    bag: Path | None
+    log_dir: Path
+    video_source: str
+    video: object | None  # we_bringup.video.HandVideo when generated
+    domain_id: int | None
+
+    @property
+    def node_labels(self) -> list[str]:
+        return [c.label for c in self.commands if c.label != RECORDER.label]
+
+    @property
+    def recorder_label(self) -> str | None:
+        return RECORDER.label if any(c.label == RECORDER.label for c in self.commands) else None
+
+
+def _prepare_out(options: RunOptions) -> tuple[Path, Path | None]:
+    out = options.out
+    out.mkdir(parents=True, exist_ok=True)
+    bag = out / "bag" if options.record else None
+    if bag is not None and bag.exists():
+        if not options.overwrite:
+            raise BringupError(
+                f"the bag {str(bag)!r} of an earlier run exists; pass --overwrite to replace it "
+                "or --out DIR for another directory"
+            )
+        shutil.rmtree(bag)
+    logs = out / "logs"
+    if logs.is_dir() and options.overwrite:
+        shutil.rmtree(logs)
+    return out, bag
+
+
+def prepare(
+    options: RunOptions, pipeline: Pipeline = PIPELINE, *, environ: Mapping[str, str] | None = None
+) -> PreparedRun:
+    """Resolve ``options`` into command lines and an environment (isolated unless asked not to);
+    generates the hand video when ``options.video`` is None."""
+    env = dict(os.environ if environ is None else environ)
+    domain = None
+    if options.isolate:
+        from we_common.dds import isolate
+
+        domain = isolate(env).domain_id
+    unknown = sorted(set(options.parameters) - {n.label for n in pipeline.nodes})
+    if unknown:
+        raise BringupError(
+            f"--param for unknown node(s) {unknown} (nodes: "
+            f"{', '.join(n.label for n in pipeline.nodes)})"
+        )
+    out, bag = _prepare_out(options)
+    video = None
+    if options.video is None:
+        from we_bringup.video import make_hand_video
+
+        video = make_hand_video(out / "hand.avi", options.hands, seconds=options.video_seconds)
+        source = str(video.path)
+    else:
+        source = options.video
+    arguments = pipeline.argument_values(
+        **{
+            "mode": options.mode,
+            pipeline.video_argument: source,
+            "loop": str(options.loop).lower(),
+            "gui": str(options.gui).lower(),
+            "use_sim_time": str(options.use_sim_time).lower(),
+        }
+    )
+    commands = [
+        node_command(
+            node,
+            arguments,
+            namespace=pipeline.namespace,
+            extra_parameters=options.parameters.get(node.label),
+        )
+        for node in pipeline.nodes
+    ]
+    if bag is not None:
+        recorder = node_command(
+            RECORDER,
+            arguments,
+            namespace=pipeline.namespace,
+            placeholders={"bag": str(bag)},
+            extra_parameters={"use_sim_time": True} if options.use_sim_time else None,
+        )
+        commands.insert(0, recorder)
+    return PreparedRun(
+        commands=tuple(commands),
+        env=env,
+        out=out,
+        bag=bag,
+        log_dir=out / "logs",
+        video_source=source,
+        video=video,
+        domain_id=domain,
+    )
+
+
+def _log_tail(path: Path, lines: int = 15) -> str:
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return "    (no log)"
+    return "\n".join(f"    {line}" for line in text[-lines:])
+
+
+def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -> int:
+    """The whole run of ``we_pipeline``; its exit status."""
+    prepared = prepare(options)
+    if prepared.domain_id is not None:
+        print(f"{PROG}: DDS isolated: ROS_DOMAIN_ID={prepared.domain_id}, localhost only")
+    if prepared.video is not None:
+        video = prepared.video
+        tracked = getattr(video, "tracked_fraction", None)
+        origin = getattr(video, "photograph", None) or "synthetic frames without a hand"
+        print(
+            f"{PROG}: hand video {prepared.video_source} from {origin}"
+            + ("" if tracked is None else f" (MediaPipe tracks a hand in {tracked:.0%} of frames)")
+        )
+    if stop_flag:
+        print(f"{PROG}: stopped before the start")
+        return 0
+    labels = ", ".join(c.label for c in prepared.commands)
+    print(f"{PROG}: starting {labels}; logs in {prepared.log_dir}")
+    reports: list[ExitReport] = []
+    early: dict[str, int] = {}
+    with ProcessGroup(prepared.commands, env=prepared.env, log_dir=prepared.log_dir) as group:
+        try:
+            group.start()
+            started = time.monotonic()
+            pids = ", ".join(f"{label} {group.process(label).pid}" for label in group.commands)
+            print(f"{PROG}: process ids: {pids}")
+            what = f"{duration_s:g} s" if duration_s is not None else "until Ctrl-C"
+            print(f"{PROG}: running {what}")
+            while not stop_flag:
+                early = group.exited()
+                if early:
+                    break
+                if duration_s is not None and time.monotonic() - started >= duration_s:
+                    break
+                stop_flag.sleep(0.2)
+            if early:
+                print(f"{PROG}: {', '.join(early)} exited during the run: stopping the rest")
+            elif stop_flag:
+                print(f"{PROG}: {stop_flag.signal_name or 'signal'} received: stopping")
+            nodes = [label for label in prepared.node_labels]
+            print(f"{PROG}: stopping {', '.join(nodes)} (SIGINT)")
+            reports += group.stop(nodes)
+            if prepared.recorder_label is not None:
+                reports += group.stop([prepared.recorder_label])
+        finally:
+            reports += group.close()
+    print(f"{PROG}: exit statuses")
+    for report in reports:
+        print(f"  {report.describe()}")
+    failed = [r for r in reports if not r.clean]
+    for report in failed:
+        print(
+            f"{PROG}: last lines of {group.log_path(report.label)}:\n"
+            f"{_log_tail(group.log_path(report.label))}"
+        )
+    status = 1 if failed or early else 0
+    if prepared.bag is not None:
+        status = max(status, _summarize(prepared.bag, prepared.out / "summary.json", reports))
+    return status
+
+
+def _summarize(bag: Path, json_path: Path | None, reports: Sequence[ExitReport] = ()) -> int:
+    from we_bringup.summary import format_summary, summarize_bag
+
+    try:
+        summary = summarize_bag(bag)
+    except BringupError as err:
+        print(f"{PROG}: error: cannot summarise {bag}: {err}", file=sys.stderr)
+        return 1
+    print(format_summary(summary))
+    if json_path is not None:
+        data = summary.to_dict()
+        data["processes"] = [
+            {
+                "label": r.label,
+                "returncode": r.returncode,
+                "signal_sent": r.signal_sent,
+                "stop_seconds": r.stop_seconds,
+            }
+            for r in reports
+        ]
+        json_path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        print(f"{PROG}: summary written to {json_path}")
+    return 0
+
+
+# ---------------------------------------------------------------------- command line
+
+
+def _parameter_override(text: str) -> tuple[str, str, ParameterValue]:
+    node, sep, rest = text.partition(":")
+    name, sep2, value = rest.partition(":=")
+    if not (sep and sep2 and node and name):
+        raise argparse.ArgumentTypeError(f"{text!r} is not NODE:NAME:=VALUE")
+    import yaml
+
+    try:
+        parsed = yaml.safe_load(value) if value else ""
+    except yaml.YAMLError as err:
+        raise argparse.ArgumentTypeError(f"{text!r}: VALUE is not YAML: {err}") from err
+    if isinstance(parsed, list):
+        parsed = tuple(parsed)
+    if not isinstance(parsed, bool | int | float | str | tuple):
+        raise argparse.ArgumentTypeError(f"{text!r}: VALUE must be a scalar or a list")
+    return node, name, parsed
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from err
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be positive")
+    return value
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description=(
+            "Run the WE-Filter pipeline (hand_tracker, robot_policy, we_filter, sim_robot in "
+            "/teleop) as separate processes, record every topic into a rosbag2 bag, stop them "
+            "cleanly and print a summary."
+        ),
+    )
+    parser.add_argument(
+        "--duration", type=_positive, default=None, help="seconds to run (default: until Ctrl-C)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"output directory: bag/, logs/, hand.avi, summary.json (default {DEFAULT_OUT})",
+    )
+    parser.add_argument(
+        "--overwrite", action="store_true", help="replace the bag and logs of an earlier run"
+    )
+    parser.add_argument(
+        "--video",
+        default=None,
+        help="hand input: a video file, an image folder or a camera index "
+        "(default: a video generated from the hand photographs)",
+    )
+    parser.add_argument(
+        "--hands",
+        type=Path,
+        default=None,
+        help="folder of hand photographs for the generated video "
+        "(default ../shared/data/hands/four beside the repository)",
+    )
+    parser.add_argument(
+        "--mode", default="we", help="filter mode (we, mda, ocip_robot, passthrough)"
+    )
+    parser.add_argument(
+        "--no-loop", dest="loop", action="store_false", help="play the video once, do not loop"
+    )
+    parser.add_argument("--gui", action="store_true", help="open the PyBullet window")
+    parser.add_argument(
+        "--use-sim-time", action="store_true", help="sim_robot publishes /clock, all follow it"
+    )
+    parser.add_argument(
+        "--param",
+        action="append",
+        type=_parameter_override,
+        default=[],
+        metavar="NODE:NAME:=VALUE",
+        help="one more parameter override (after the node's YAML file), e.g. "
+        "we_filter:human_timeout_s:=0.3; repeatable",
+    )
+    parser.add_argument("--no-record", dest="record", action="store_false", help="no bag")
+    parser.add_argument(
+        "--no-isolate",
+        dest="isolate",
+        action="store_false",
+        help="keep the environment's ROS_DOMAIN_ID and discovery range (default: a private "
+        "domain, localhost only)",
+    )
+    parser.add_argument(
+        "--summarize",
+        type=Path,
+        default=None,
+        metavar="BAG",
+        help="only print the summary of an existing bag",
+    )
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.summarize is not None:
+        return _summarize(args.summarize, None)
+    parameters: dict[str, dict[str, ParameterValue]] = {}
+    for node, name, value in args.param:
+        parameters.setdefault(node, {})[name] = value
+    options = RunOptions(
+        out=args.out,
+        video=args.video,
+        hands=args.hands,
+        mode=args.mode,
+        loop=args.loop,
+        gui=args.gui,
+        use_sim_time=args.use_sim_time,
+        record=args.record,
+        isolate=args.isolate,
+        overwrite=args.overwrite,
+        parameters=parameters,
+    )
+    stop_flag = StopFlag.install()
+    try:
+        return run(options, args.duration, stop_flag=stop_flag)
+    except BringupError as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
