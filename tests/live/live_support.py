@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
-from we_bringup.runner import ProcessCommand, ProcessGroup
+from we_bringup.fault_matrix import parameters_of
+from we_bringup.runner import ProcessGroup
 from we_bringup.video import default_hands_dir
 from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
 
@@ -129,22 +129,10 @@ class Probe:
         self.node.destroy_node()
 
 
-def node_parameters(command: ProcessCommand, defaults: dict[str, Any] | None = None) -> dict:
-    """The parameters a node starts with: ``defaults``, then its parameter files' values for
-    every section (the project's files hold one section, matching the node), then overrides."""
-    values = dict(defaults or {})
-    for path in command.params_files:
-        document = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
-        for section in document.values():
-            values.update(section.get("ros__parameters", {}))
-    values.update(command.parameters)
-    return values
-
-
 def filter_parameters(group: ProcessGroup) -> dict:
     """The we_filter node's start-up parameters in ``group``."""
     defaults = {spec.name: spec.default for spec in FILTER_PARAMETERS}
-    return node_parameters(group.commands["we_filter"], defaults)
+    return parameters_of(group.commands["we_filter"], defaults)
 
 
 def pipeline_messages() -> dict[str, type]:

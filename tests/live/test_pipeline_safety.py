@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import pytest
+from we_bringup.fault_matrix import parameters_of
 from we_filter.we_filter_node import WATCHDOG_PERIOD_S
 
 from .live_support import (
@@ -24,7 +25,6 @@ from .live_support import (
     Received,
     filter_parameters,
     is_zero_twist,
-    node_parameters,
     twist_values,
 )
 
@@ -189,7 +189,7 @@ def stopped_after_restarts(live_pipeline: LivePipeline, planner_restarted: Resta
 
 
 def _human_period_s(pipeline: LivePipeline) -> float:
-    tracker = node_parameters(pipeline.group.commands["hand_tracker"], {"source_fps": 30.0})
+    tracker = parameters_of(pipeline.group.commands["hand_tracker"], {"source_fps": 30.0})
     return 1.0 / float(tracker["source_fps"])
 
 
