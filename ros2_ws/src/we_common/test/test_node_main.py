@@ -88,3 +88,35 @@ def test_an_error_escaping_the_spin_while_running_propagates():
 
     with pytest.raises(RuntimeError, match="a bug in a callback"):
         spin_node(node_failing, name="x", args=["x"])
+
+
+def test_a_cleanup_that_hangs_after_the_spin_is_cut_short_with_the_stacks():
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(
+        """
+        import time
+        import rclpy
+        from rclpy.node import Node
+        from we_common.node_main import spin_node
+
+        class HangsOnDestroy(Node):
+            def destroy_node(self):
+                time.sleep(60)
+
+        def make():
+            node = HangsOnDestroy("hangs_on_destroy")
+            node.create_timer(0.01, rclpy.shutdown)
+            return node
+
+        raise SystemExit(spin_node(make, name="hangs", args=["x"]))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=30
+    )
+    assert done.returncode == 0
+    assert "hangs: [ERROR] shutdown cleanup did not finish within 5.0 s" in done.stderr
+    assert "destroy_node" in done.stderr  # the stack of the hanging call

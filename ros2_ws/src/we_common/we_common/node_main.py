@@ -7,12 +7,16 @@ configuration its library refuses) ends with one ``[FATAL] ... refusing to start
 and exit status 1, never a traceback; malformed ``--ros-args`` end with one line on stderr and
 exit status 2. An error that escapes the spin after the context was shut down (SIGINT racing a
 message being taken) is part of the shutdown, exit status 0; one while the context is up is a bug
-and propagates.
+and propagates. A cleanup that hangs after the spin ended is cut short after
+:data:`CLEANUP_TIMEOUT_S`, with the thread stacks on stderr.
 """
 
 from __future__ import annotations
 
+import faulthandler
+import os
 import sys
+import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -20,10 +24,33 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-__all__ = ["EXIT_BAD_ARGUMENTS", "EXIT_REFUSED", "spin_node"]
+__all__ = ["CLEANUP_TIMEOUT_S", "EXIT_BAD_ARGUMENTS", "EXIT_REFUSED", "spin_node"]
 
 EXIT_REFUSED = 1
 EXIT_BAD_ARGUMENTS = 2
+# destroy_node() + try_shutdown() take milliseconds; once in about ten live runs under load a node
+# never finished them after SIGINT (cause not found yet). The spin is over by then, so the node
+# commands nothing: past this time the stacks go to stderr and the process exits.
+CLEANUP_TIMEOUT_S = 5.0
+
+
+def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
+    def give_up() -> None:
+        print(
+            f"{name}: [ERROR] shutdown cleanup did not finish within {CLEANUP_TIMEOUT_S} s; "
+            "thread stacks follow, then exit",
+            file=sys.stderr,
+            flush=True,
+        )
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        os._exit(0)
+
+    timer = threading.Timer(CLEANUP_TIMEOUT_S, give_up)
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
 _PARAMETER_REFUSALS = (InvalidParameterTypeException, InvalidParameterValueException)
 
 
@@ -62,7 +89,9 @@ def spin_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        watchdog = _exit_if_cleanup_hangs(name)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
     return 0
