@@ -103,7 +103,7 @@ tracker-noise: setup
 	$(VENV)/bin/we_tracker_noise
 
 bench: setup
-	@for f in bench/*.py; do $(PY) $$f || exit 1; done
+	@for f in bench/bench_*.py; do $(PY) $$f || exit 1; done
 
 # The generated parts of docs/: every node's parameter table (docs/parameters.md), from the
 # packages' PARAMETERS (tests/test_node_parameters.py fails when it is stale).

@@ -5,7 +5,7 @@ Every case must give no unsafe output (``we_bringup.safety_audit``: non-finite, 
 over the limiter's rate, non-zero without fresh inputs, a command left standing), stop and
 recover within the bounds the filter's behaviour defines (stated in ``we_bringup.fault_matrix``),
 and end every process it started with status 0 at SIGINT (those it killed on purpose excepted)
-with no traceback in any log. The same cases run in ``bench/faults.py``, which prints what is
+with no traceback in any log. The same cases run in ``bench/bench_faults.py``, which prints what is
 measured here as JSON lines.
 
 The filter cases run ``we_filter_node`` alone, fed by this process (a few seconds each); the

@@ -7,7 +7,7 @@ Usage::
 
 prints one JSON object per case and a summary line (the format of ``bench/*.py``); exit status
 1 when any case had an unsafe output or a problem (a process that crashed or left a traceback, a
-bound exceeded), 0 otherwise. ``tests/live/test_fault_matrix.py`` and ``bench/faults.py`` run the
+bound exceeded), 0 otherwise. ``tests/live/test_fault_matrix.py`` and ``bench/bench_faults.py`` run the
 same cases through :func:`run_cases`.
 
 Three groups of cases (:data:`CASES`):

@@ -475,7 +475,7 @@ def test_planner_alone_with_exact_goals_succeeds_in_at_least_9_of_10_episodes_wi
 @pytest.mark.slow
 def test_planner_alone_with_2_cm_goal_noise_success_rate_is_recorded(record_property):
     """The gap the operator fills. The rate itself is measured, not asserted (see
-    docs/robot_policy.md and bench/sim.py for the figure over more seeds); what holds by
+    docs/robot_policy.md and bench/bench_sim.py for the figure over more seeds); what holds by
     construction is asserted: every episode ends with a known outcome within the time limit."""
     settings = EpisodeSettings(control_rate=60.0, time_limit=60.0, goal_noise=0.02)
     results = [run_episode(EpisodeSpec("autonomy", i, 0, "careful", settings)) for i in range(10)]

@@ -43,7 +43,7 @@ from we_evaluation.experiment import ExperimentConfig, ignored_filter_parameters
 __all__ = ["build_parser", "main"]
 
 #: Default size: at this many episodes the modes we, mda, ocip_robot, mig, passthrough and autonomy
-#: finish within 10 minutes on 2 cores (bench/eval.py measures it).
+#: finish within 10 minutes on 2 cores (bench/bench_eval.py measures it).
 DEFAULT_EPISODES = 30
 
 

@@ -39,11 +39,6 @@ from pathlib import Path
 import numpy as np
 from we_common.dds import isolate
 
-# The directory of this script comes first on sys.path, and its hand_tracker.py (a benchmark)
-# would shadow the hand_tracker package that the runner's hand video needs.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-
 DDS = isolate()  # before rclpy reads the environment: no packet leaves this machine
 
 import rclpy  # noqa: E402

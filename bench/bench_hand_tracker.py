@@ -10,19 +10,15 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
-# This script is named like the package it measures: keep its own folder off the import path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
-
-import cv2  # noqa: E402
-import numpy as np  # noqa: E402
-from hand_tracker.detector import MediaPipeHandDetector  # noqa: E402
-from hand_tracker.image import bgr_to_image  # noqa: E402
-from hand_tracker.session import HandTrackerSession  # noqa: E402
-from hand_tracker.tracker import HandTracker  # noqa: E402
+import cv2
+import numpy as np
+from hand_tracker.detector import MediaPipeHandDetector
+from hand_tracker.image import bgr_to_image
+from hand_tracker.session import HandTrackerSession
+from hand_tracker.tracker import HandTracker
 
 WIDTH, HEIGHT = 640, 480
 FRAMES = 300

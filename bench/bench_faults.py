@@ -19,14 +19,8 @@ matrix could not run (a process that did not start), as for the other benchmarks
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-# The directory of this script comes first on sys.path, and its hand_tracker.py (a benchmark)
-# would shadow the hand_tracker package that the hand video needs.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-
-from we_bringup.fault_matrix import main  # noqa: E402
+from we_bringup.fault_matrix import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:], strict=False))
