@@ -62,6 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from scipy import stats
+from we_common import action_metrics
 
 from we_evaluation.errors import EvaluationError
 
@@ -110,98 +111,37 @@ def _matrix(
     name: str, value: npt.ArrayLike, dtype: type = np.float64, *, finite: bool = True
 ) -> np.ndarray:
     """A ``(T, dof)`` array (a ``(dof,)`` vector is one step), finite unless ``finite=False``."""
-    try:
-        arr = np.array(value, dtype=dtype)
-    except (TypeError, ValueError) as err:
-        raise EvaluationError(f"{name} must be numeric, got {value!r}") from err
-    if arr.ndim == 1:
-        arr = arr[np.newaxis, :]
-    if arr.ndim != 2 or arr.shape[1] == 0:
-        raise EvaluationError(f"{name} must have shape (T, dof) or (dof,), got shape {arr.shape}")
-    if finite and dtype is np.float64 and not np.isfinite(arr).all():
-        raise EvaluationError(f"{name} must be finite (no NaN or inf)")
-    return arr
-
-
-def _pair(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
-    h, c = _matrix("u_h", u_h), _matrix("u_con", u_con)
-    if h.shape != c.shape:
-        raise EvaluationError(f"u_h shape {h.shape} and u_con shape {c.shape} differ")
-    return h, c
+    return action_metrics.action_matrix(name, value, dtype, finite=finite, error=EvaluationError)
 
 
 def _present(h: FloatArray) -> npt.NDArray[np.bool_]:
     """The steps with an operator: ``u_H`` not all NaN; the others must be finite."""
-    present = ~np.isnan(h).all(axis=1)
-    if not np.isfinite(h[present]).all():
-        raise EvaluationError(
-            "u_h must be finite on the steps with an operator (a step without one is all NaN)"
-        )
-    return present
-
-
-def _operator_steps(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """``u_h`` and ``u_con`` on the steps with an operator (both finite there)."""
-    h, c = _matrix("u_h", u_h, finite=False), _matrix("u_con", u_con, finite=False)
-    if h.shape != c.shape:
-        raise EvaluationError(f"u_h shape {h.shape} and u_con shape {c.shape} differ")
-    present = _present(h)
-    h, c = h[present], c[present]
-    if not np.isfinite(c).all():
-        raise EvaluationError("u_con must be finite on the steps with an operator")
-    return h, c
+    return action_metrics.operator_present(h, error=EvaluationError)
 
 
 def cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> FloatArray:
-    """Eq. 7 per step: ``D = 1 - u_H·u_con / (|u_H| |u_con|)``, in [0, 2].
-
-    Takes ``(T, dof)`` (or one ``(dof,)`` step) and returns ``(T,)``; inputs must be finite.
-    Zero vectors, where Eq. 7 is 0/0: when both ``u_H`` and ``u_con`` are zero the command
-    agrees with the (idle) operator, ``D = 0``; when exactly one is zero the command carries none
-    of the operator's direction (MDA's zero fallback), or moves although the operator is idle,
-    ``D = 1``, the value of orthogonal vectors.
-    """
-    h, c = _pair(u_h, u_con)
-    nh = np.linalg.norm(h, axis=1)
-    nc = np.linalg.norm(c, axis=1)
-    both = (nh > 0.0) & (nc > 0.0)
-    cos = np.zeros(len(h))
-    cos[both] = np.einsum("ij,ij->i", h[both], c[both]) / (nh[both] * nc[both])
-    d = 1.0 - np.clip(cos, -1.0, 1.0)  # Eq. 7
-    d[(nh == 0.0) & (nc == 0.0)] = 0.0
-    return d
+    """Eq. 7 per step (:func:`we_common.action_metrics.cosine_distance`, the one implementation
+    the live pipeline scores its episodes with too), in [0, 2]; ``(T, dof)`` in, ``(T,)`` out.
+    Both zero: ``D = 0``; exactly one zero: ``D = 1``."""
+    return action_metrics.cosine_distance(u_h, u_con, error=EvaluationError)
 
 
 def mean_cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> float:
-    """Eq. 7 over a trial: the mean of the per-step cosine distances (zero vectors as in
-    :func:`cosine_distance`) over the steps with an operator (``u_H`` not all NaN).
-
-    NaN for a trial without such steps.
-    """
-    h, c = _operator_steps(u_h, u_con)
-    d = cosine_distance(h, c)
-    return float(d.mean()) if len(d) else math.nan
+    """Eq. 7 over a trial (:func:`we_common.action_metrics.mean_cosine_distance`): the mean
+    per-step cosine distance over the steps with an operator (``u_H`` not all NaN); NaN for a
+    trial without such steps."""
+    return action_metrics.mean_cosine_distance(u_h, u_con, error=EvaluationError)
 
 
 def action_acceptance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> float:
-    """Eq. 8, the paper's acceptance ratio: the share of a trial's steps whose command points
-    the operator's way over the whole action vector, ``u_H·u_con > 0``, in [0, 1].
+    """Eq. 8, the paper's acceptance ratio (:func:`we_common.action_metrics.action_acceptance`):
+    the share of a trial's steps with ``u_H·u_con > 0`` over the whole action vector, in [0, 1].
 
-    A step with ``u_H = 0`` (operator idle, e.g. hand not tracked) has ``u_H·u_con = 0``: it
-    counts, as not accepted (the paper's product, and the filter node's
-    ``action_acceptance_eq8``). A step without an operator (``u_H`` all NaN) is left out.
-
-    Args:
-        u_h: the human's actions ``(T, dof)``.
-        u_con: the commands applied in their place, ``(T, dof)``.
-
-    Returns:
-        The share; NaN when no step has an operator (or ``T = 0``).
+    A step with ``u_H = 0`` (operator idle) counts, as not accepted (the filter node's
+    ``action_acceptance_eq8``); a step without an operator (``u_H`` all NaN) is left out. NaN when
+    no step has an operator (or ``T = 0``).
     """
-    h, c = _operator_steps(u_h, u_con)
-    if len(h) == 0:
-        return math.nan
-    return float(np.mean(np.einsum("ij,ij->i", h, c) > 0.0))  # Eq. 8
+    return action_metrics.action_acceptance(u_h, u_con, error=EvaluationError)
 
 
 def per_dof_acceptance(
