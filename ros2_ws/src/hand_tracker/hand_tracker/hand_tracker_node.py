@@ -6,8 +6,9 @@ returns. Input is either the image topic `hand_camera/image_raw` (sensor_msgs/Im
 or mono8; optionally the aligned depth `hand_camera/depth/image_raw`, 16UC1 or 32FC1) or, with
 the `source` parameter, an OpenCV source (device index, video file or folder of images) polled
 at `source_fps`.
-Publishes `human_twist`, `human_gripper`, `hand_pose`, `hand_tracked` and, when
-`publish_image` is true, `hand_image` (names from `we_common.interfaces`).
+Publishes `hand_tracked` every frame; `human_twist` and `human_gripper` only while a hand is
+tracked, plus one zero when tracking is lost (`hand_tracker.presence`); `hand_pose` while a hand
+is seen and, when `publish_image` is true, `hand_image` (names from `we_common.interfaces`).
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ class HandTrackerNode(Node):
             frame = None
         stamp = self.get_clock().now().nanoseconds
         if frame is None:
-            self.get_logger().info(f"{self._source.description} ended: zero twist, stopping")
+            self.get_logger().info(f"{self._source.description} ended: tracking ends, stopping")
             self._timer.cancel()
             self._publish(self.session.zero_output(stamp))
             return
@@ -115,8 +116,9 @@ class HandTrackerNode(Node):
             self.get_logger().warning(out.refusal, throttle_duration_sec=1.0)
         stamp = out.stamp_ns if out.stamp_ns > 0 else self.get_clock().now().nanoseconds
         msgs = output_messages(out, stamp)
-        self._twist_pub.publish(msgs.twist)
-        self._gripper_pub.publish(msgs.gripper)
+        if out.send_command:
+            self._twist_pub.publish(msgs.twist)
+            self._gripper_pub.publish(msgs.gripper)
         self._tracked_pub.publish(msgs.tracked)
         if msgs.pose is not None:
             self._pose_pub.publish(msgs.pose)

@@ -64,7 +64,8 @@ _FIELDS = (
            "`''` subscribes to the camera image topic."),
     _Field(InputConfig, "source_fps", "Rate (Hz) at which the OpenCV source is read."),
     _Field(InputConfig, "source_loop", "Restart a video file or image folder at its end "
-           "(otherwise the node publishes one zero twist and stops reading)."),
+           "(otherwise tracking ends there, with one zero twist if a hand was tracked, and the "
+           "node stops reading)."),
     _Field(InputConfig, "use_depth", "Subscribe to the aligned depth image too and take the palm "
            "depth from it (image-topic input only)."),
     _Field(SessionConfig, "robot_frame", "Frame id of `human_twist` (non-empty)."),

@@ -20,6 +20,7 @@ from we_common.interfaces import BASE_FRAME, HAND_CAMERA_FRAME
 from .annotate import annotate
 from .errors import HandTrackerError
 from .image import ImageData, bgr_to_image, image_to_bgr, image_to_depth
+from .presence import PresenceGate
 from .ranges import NON_NEGATIVE, POSITIVE, Bounds, check_ranges
 from .tracker import HandObservation, HandTracker
 
@@ -59,6 +60,8 @@ class FrameOutput:
     (human_twist); gripper_velocity (m/s, human_gripper); tracked (hand_tracked: the clutch is
     engaged); position and orientation (xyzw) in `pose_frame_id` (hand_pose), None when no hand;
     annotated (hand_image) when enabled; refusal: why the frame was refused, else None.
+    send_command: publish `twist` and `gripper_velocity` for this frame (`presence`): True while
+    tracked and for the one zero when tracking is lost, False while no hand is tracked.
     """
 
     stamp_ns: int
@@ -72,6 +75,7 @@ class FrameOutput:
     annotated: ImageData | None = None
     refusal: str | None = None
     observation: HandObservation | None = None
+    send_command: bool = True
 
 
 class HandTrackerSession:
@@ -81,6 +85,7 @@ class HandTrackerSession:
         self.tracker = tracker
         self.config = config if config is not None else SessionConfig()
         self._depth: tuple[int, npt.NDArray[np.float64]] | None = None
+        self._presence = PresenceGate()
 
     def on_depth(self, image: ImageData, stamp_ns: int) -> str | None:
         """Keep an aligned depth image for the colour frames near `stamp_ns`; a refusal or None."""
@@ -108,17 +113,19 @@ class HandTrackerSession:
         annotated = None
         if self.config.publish_image:
             annotated = bgr_to_image(annotate(frame_bgr, obs))
+        tracked = obs.engaged
         return FrameOutput(
             stamp_ns=int(stamp_ns),
             twist=obs.twist.copy(),
             twist_frame_id=self.config.robot_frame,
             gripper_velocity=obs.gripper_velocity,
-            tracked=obs.engaged,
+            tracked=tracked,
             pose_frame_id=frame_id or self.config.camera_frame,
             position=obs.position.copy() if obs.detected else None,
             orientation=obs.orientation.copy() if obs.detected else None,
             annotated=annotated,
             observation=obs,
+            send_command=self._presence.step(tracked),
         )
 
     def _depth_for(self, stamp_ns: int) -> npt.NDArray[np.float64] | None:
@@ -134,7 +141,8 @@ class HandTrackerSession:
     ) -> FrameOutput:
         """The safe output (zero twist and gripper velocity, not tracked); releases the clutch.
 
-        Used for refused frames (with the `refusal`) and when the input stops."""
+        Used for refused frames (with the `refusal`) and when the input stops. Its command is
+        sent only when a hand was tracked until now (the one zero of a lost tracking)."""
         self.tracker.reset()
         try:
             stamp = int(stamp_ns)
@@ -148,4 +156,5 @@ class HandTrackerSession:
             tracked=False,
             pose_frame_id=frame_id or self.config.camera_frame,
             refusal=refusal,
+            send_command=self._presence.step(False),
         )

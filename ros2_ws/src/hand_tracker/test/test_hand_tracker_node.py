@@ -93,7 +93,8 @@ def test_moving_hand_publishes_a_twist_stamped_with_the_image_time(
     assert last.header.frame_id == BASE_FRAME
     assert twist_vector(last)[1] > 0.0  # image right: robot +y
     assert [m.data for m in probe.got["tracked"]] == [False] * 4 + [True] * 6
-    assert len(probe.got["gripper"]) == 10
+    assert len(probe.got["twist"]) == 6  # only while tracked
+    assert len(probe.got["gripper"]) == 6
     pose = probe.got["pose"][-1]
     assert pose.header.frame_id == "usb_cam"
     assert pose.pose.position.z > 0.0
@@ -101,26 +102,53 @@ def test_moving_hand_publishes_a_twist_stamped_with_the_image_time(
 
 
 @pytest.mark.parametrize("encoding", ["yuv422", "32FC1"])
-def test_unknown_encoding_is_refused_with_a_log_and_a_zero_twist(
-    make_node, probe, spin_until, blank_frame, capfd, encoding
+def test_unknown_encoding_is_refused_with_a_log_and_no_command(
+    make_node, probe, spin_until, spin_some, blank_frame, capfd, encoding
 ):
     make_node(HandTrackerNode, namespace="/teleop", detector=Script())
     probe.camera.publish(image_msg(blank_frame, NS, encoding=encoding))
-    assert spin_until(lambda: probe.got["twist"] and probe.got["tracked"])
-    np.testing.assert_array_equal(twist_vector(probe.got["twist"][0]), 0.0)
+    assert spin_until(lambda: probe.got["tracked"])
+    spin_some()
     assert probe.got["tracked"][0].data is False
+    assert probe.got["twist"] == []  # no hand was tracked: nothing to stop
     assert probe.got["pose"] == []
     assert f"unsupported image encoding '{encoding}'" in capfd.readouterr().err
 
 
-def test_image_with_too_few_bytes_is_refused(make_node, probe, spin_until, blank_frame, capfd):
-    make_node(HandTrackerNode, namespace="/teleop", detector=Script())
-    msg = image_msg(blank_frame, NS)
+def test_image_with_too_few_bytes_while_tracked_is_refused_with_one_zero_twist(
+    make_node, probe, spin_until, make_landmarks, blank_frame, capfd
+):
+    hands = [make_landmarks(centre_px=(300 + 3 * k, 240)) for k in range(5)]
+    make_node(HandTrackerNode, namespace="/teleop", detector=Script(hands))
+    for k in range(5):
+        probe.camera.publish(image_msg(blank_frame, NS + k * NS // 30))
+        assert spin_until(lambda k=k: len(probe.got["tracked"]) == k + 1)
+    assert probe.got["tracked"][-1].data is True
+    msg = image_msg(blank_frame, NS + 5 * NS // 30)
     msg.data = bytes(100)
     probe.camera.publish(msg)
-    assert spin_until(lambda: probe.got["twist"])
-    np.testing.assert_array_equal(twist_vector(probe.got["twist"][0]), 0.0)
+    assert spin_until(lambda: len(probe.got["tracked"]) == 6 and len(probe.got["twist"]) == 2)
+    np.testing.assert_array_equal(twist_vector(probe.got["twist"][-1]), 0.0)
+    assert probe.got["tracked"][-1].data is False
     assert "100 bytes" in capfd.readouterr().err
+
+
+def test_lost_hand_publishes_one_zero_twist_then_only_hand_tracked(
+    make_node, probe, spin_until, spin_some, make_landmarks, blank_frame
+):
+    hands = [make_landmarks(centre_px=(300 + 3 * k, 240)) for k in range(6)]  # then no hand
+    make_node(HandTrackerNode, namespace="/teleop", detector=Script(hands))
+    for k in range(10):
+        probe.camera.publish(image_msg(blank_frame, NS + k * NS // 30))
+        assert spin_until(lambda k=k: len(probe.got["tracked"]) == k + 1)
+    spin_some()
+    assert [m.data for m in probe.got["tracked"]] == [False] * 4 + [True] * 2 + [False] * 4
+    assert len(probe.got["twist"]) == 3  # two tracked frames and the one zero
+    assert len(probe.got["gripper"]) == 3
+    np.testing.assert_array_equal(twist_vector(probe.got["twist"][-1]), 0.0)
+    assert probe.got["gripper"][-1].data == 0.0
+    last = probe.got["twist"][-1].header.stamp
+    assert (last.sec, last.nanosec) == (1, 6 * NS // 30)  # the frame that lost the hand
 
 
 def test_annotated_image_is_published_when_enabled(
@@ -157,10 +185,12 @@ def test_folder_source_is_played_then_a_zero_twist_ends_it(
         ],
     )
     assert spin_until(lambda: len(probe.got["tracked"]) >= 9, timeout_sec=10.0)
+    tracked = [m.data for m in probe.got["tracked"]]
+    assert tracked == [False] + [True] * 7 + [False]  # engage_frames = 2
     twists = np.array([twist_vector(m) for m in probe.got["twist"]])
-    assert np.all(twists[3:8, 2] > 0.0)  # up in the image: robot +z
-    np.testing.assert_array_equal(twists[8], 0.0)
-    assert probe.got["tracked"][8].data is False
+    assert len(twists) == 8  # the seven tracked frames and the end's zero
+    assert np.all(twists[2:7, 2] > 0.0)  # up in the image: robot +z
+    np.testing.assert_array_equal(twists[7], 0.0)
     assert probe.got["pose"][0].header.frame_id == HAND_CAMERA_FRAME
 
 
@@ -242,7 +272,7 @@ def test_default_node_runs_mediapipe_and_reports_no_hand_on_a_blank_image(
     probe.camera.publish(image_msg(blank_frame, NS))
     assert spin_until(lambda: probe.got["tracked"], timeout_sec=10.0)
     assert probe.got["tracked"][0].data is False
-    np.testing.assert_array_equal(twist_vector(probe.got["twist"][0]), 0.0)
+    assert probe.got["twist"] == []
 
 
 def test_aligned_depth_image_sets_the_palm_depth(
@@ -266,12 +296,12 @@ def test_aligned_depth_image_sets_the_palm_depth(
 
 
 def test_zero_image_stamps_are_replaced_by_the_node_clock(
-    make_node, probe, spin_until, blank_frame, capfd
+    make_node, probe, spin_until, make_landmarks, blank_frame, capfd
 ):
-    make_node(HandTrackerNode, namespace="/teleop", detector=Script())
+    make_node(HandTrackerNode, namespace="/teleop", detector=Script([make_landmarks()]))
     probe.camera.publish(image_msg(blank_frame, 0))
-    assert spin_until(lambda: probe.got["twist"])
-    assert probe.got["twist"][0].header.stamp.sec > 0
+    assert spin_until(lambda: probe.got["pose"])
+    assert probe.got["pose"][0].header.stamp.sec > 0
     assert "image stamps are zero" in capfd.readouterr().err
 
 

@@ -50,6 +50,66 @@ def test_image_message_frame_id_names_the_pose_frame(moving_hand, blank_frame):
     assert out.position is not None
 
 
+def test_no_hand_from_the_start_sends_no_command(blank_frame):
+    session = session_for([])
+    outs = [session.on_frame(blank_frame, NS + k * PERIOD_NS) for k in range(5)]
+    assert [o.send_command for o in outs] == [False] * 5
+    assert [o.tracked for o in outs] == [False] * 5
+
+
+def test_tracked_hand_sends_a_command_every_frame(moving_hand, blank_frame):
+    session = session_for(moving_hand)
+    outs = [session.on_frame(blank_frame, NS + k * PERIOD_NS) for k in range(6)]
+    assert [o.tracked for o in outs] == [False] + [True] * 5  # engage_frames = 2
+    assert [o.send_command for o in outs] == [False] + [True] * 5
+
+
+def test_lost_hand_sends_one_zero_then_nothing(make_landmarks, blank_frame):
+    hands = [make_landmarks(centre_px=(300 + 3 * k, 240)) for k in range(4)] + [None] * 4
+    session = session_for(hands)
+    outs = [session.on_frame(blank_frame, NS + k * PERIOD_NS) for k in range(8)]
+    assert [o.tracked for o in outs] == [False, True, True, True, False, False, False, False]
+    assert [o.send_command for o in outs] == [False, True, True, True, True, False, False, False]
+    np.testing.assert_array_equal(outs[4].twist, 0.0)
+    assert outs[4].gripper_velocity == 0.0
+
+
+def test_hand_back_after_a_loss_sends_again(make_landmarks, blank_frame):
+    hands = [make_landmarks(centre_px=(300 + 3 * k, 240)) for k in range(3)] + [None] * 2
+    hands += [make_landmarks(centre_px=(320 + 3 * k, 240)) for k in range(3)]
+    session = session_for(hands)
+    outs = [session.on_frame(blank_frame, NS + k * PERIOD_NS) for k in range(8)]
+    assert [o.send_command for o in outs] == [False, True, True, True, False, False, True, True]
+
+
+def test_refused_frame_while_tracked_sends_one_zero(moving_hand, blank_frame):
+    session = session_for(moving_hand)
+    for k in range(3):
+        session.on_frame(blank_frame, NS + k * PERIOD_NS)
+    first = session.on_image(ImageData(2, 2, "yuv422", 4, b"\0" * 8), NS + 3 * PERIOD_NS)
+    second = session.on_image(ImageData(2, 2, "yuv422", 4, b"\0" * 8), NS + 4 * PERIOD_NS)
+    assert first.refusal is not None
+    assert first.send_command
+    np.testing.assert_array_equal(first.twist, 0.0)
+    assert not second.send_command
+
+
+def test_refused_frame_while_absent_sends_nothing(blank_frame):
+    out = session_for([]).on_frame(None, NS)
+    assert out.refusal is not None
+    assert not out.send_command
+
+
+def test_end_of_input_while_tracked_sends_one_zero(moving_hand, blank_frame):
+    session = session_for(moving_hand)
+    for k in range(3):
+        session.on_frame(blank_frame, NS + k * PERIOD_NS)
+    end = session.zero_output(NS + 3 * PERIOD_NS)
+    assert end.send_command
+    np.testing.assert_array_equal(end.twist, 0.0)
+    assert not session.zero_output(NS + 4 * PERIOD_NS).send_command
+
+
 def test_no_hand_gives_zero_twist_and_no_pose(blank_frame):
     out = session_for([None]).on_frame(blank_frame, NS)
     assert not out.tracked
