@@ -15,7 +15,7 @@ import pytest
 from we_bringup.runner import ProcessGroup, RunOptions, prepare
 from we_bringup.video import HandVideo, make_hand_video
 
-from .live_support import LivePipeline, Probe, pipeline_messages
+from .live_support import NO_HAND, LivePipeline, Probe, pipeline_messages
 
 
 @pytest.fixture(scope="session")
@@ -30,6 +30,8 @@ def live_pipeline(request, hand_video, tmp_path_factory) -> Iterator[LivePipelin
 
     A test module may set ``PIPELINE_PARAMETERS`` ({node: {name: value}}), applied after the
     nodes' YAML files as ``we_pipeline --param`` would."""
+    if not hand_video.has_hand:
+        pytest.skip(NO_HAND)
     out = tmp_path_factory.mktemp("pipeline")
     parameters = getattr(request.module, "PIPELINE_PARAMETERS", {})
     prepared = prepare(

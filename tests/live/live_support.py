@@ -33,6 +33,11 @@ NEEDS_HANDS = pytest.mark.skipif(
     reason="the hand photographs ../shared/data/hands/four (beside the repository) are absent: "
     "the video has no hand for MediaPipe to track",
 )
+NO_HAND = (
+    "the generated hand video shows no hand (../shared/data/hands/four absent, or no hand found "
+    "in it): hand_tracker publishes no human_twist while no hand is tracked, so there is no "
+    "operator input to filter"
+)
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,6 +26,8 @@ from we_bringup.fault_matrix import (
     run_pipeline_cases,
 )
 
+from .live_support import NO_HAND
+
 FILTER_CASES = [spec for spec in CASES if spec.group == "filter"]
 KILLED = [spec.kill for spec in CASES if spec.group == "pipeline"]
 
@@ -46,6 +48,8 @@ def test_the_filter_alone_gives_no_unsafe_output_under_the_fault(spec, tmp_path,
 
 @pytest.fixture(scope="module")
 def kills(hand_video, tmp_path_factory) -> dict[str, CaseResult]:
+    if not hand_video.has_hand:
+        pytest.skip(NO_HAND)
     results = run_pipeline_cases(KILLED, tmp_path_factory.mktemp("kills"), hand_video.path)
     return {result.name: result for result in results}
 
@@ -61,6 +65,8 @@ def test_killing_and_restarting_a_pipeline_node_gives_no_unsafe_output(
 def test_the_end_of_the_camera_stream_stops_the_arm_with_no_unsafe_output(
     hand_video, tmp_path, record_property
 ):
+    if not hand_video.has_hand:
+        pytest.skip(NO_HAND)
     result = run_camera_case(tmp_path, hand_video.path)
     check(result, record_property)
     assert result.time_to_stop_s is not None

@@ -19,6 +19,8 @@ import time
 import pytest
 from we_bringup.runner import find_executable
 
+from .live_support import NO_HAND
+
 RUN_S = 8.0  # after the runner says it runs: start-up (~5 s) plus a few seconds of flow
 STARTUP_TIMEOUT_S = 60.0
 EXIT_TIMEOUT_S = 60.0  # the stop (SIGINT, at most 15 s + 5 s of escalation) and the summary
@@ -89,7 +91,9 @@ def test_ctrl_c_leaves_no_child_process_behind(interrupted_run):
     assert not alive, f"processes {alive} still exist after we_pipeline exited"
 
 
-def test_we_pipeline_records_a_bag_and_summarises_it(interrupted_run):
+def test_we_pipeline_records_a_bag_and_summarises_it(interrupted_run, hand_video):
+    if not hand_video.has_hand:
+        pytest.skip(NO_HAND)
     _, _, stdout, _, out = interrupted_run
     assert (out / "bag").is_dir()
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
