@@ -6,7 +6,7 @@ twist flows to the simulated arm. Runs through launch_testing in the ROS 2 Jazzy
 
 The video is written here with OpenCV: from the hand photographs in ../shared/data/hands when they
 are beside the repository (MediaPipe then tracks a hand), otherwise from plain synthetic frames
-(no hand: the tracker publishes zero twists, which the filter still turns into a filtered twist).
+(no hand: the tracker publishes no human twist, so the flow test is skipped).
 """
 
 from __future__ import annotations
@@ -130,6 +130,8 @@ class TestPipelineComesUpAndFilteredTwistFlows(unittest.TestCase):
         assert self._running_nodes() >= NODES, f"running in {NAMESPACE}: {self._running_nodes()}"
 
     def test_filtered_twist_flows_from_human_and_robot_twists(self):
+        if not HANDS.is_dir():
+            self.skipTest(f"no hand photographs in {HANDS}: no human twist without a tracked hand")
         deadline = time.monotonic() + FLOW_TIMEOUT_S
         while time.monotonic() < deadline and min(map(len, self.messages.values())) < MIN_MESSAGES:
             time.sleep(0.5)
