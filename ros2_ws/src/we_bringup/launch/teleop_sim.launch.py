@@ -7,8 +7,9 @@
 The nodes, their parameter files (we_bringup's ``config/<node>.yaml``), the namespace, remaps and
 which parameter takes which launch argument come from ``we_bringup.pipeline.PIPELINE``, the
 description ``we_pipeline`` (the runner for installs without ``ros2 launch``) reads too; the
-launch description is built by :func:`we_bringup.launching.pipeline_launch_description`. The launch
-arguments override single parameters on top of each node's file.
+launch description is built by :func:`we_bringup.launching.pipeline_launch_description`. A launch
+argument given on the command line overrides its parameter on top of each node's file; one not
+given only fills in what the file leaves unset (its default is below the file).
 
     ros2 launch we_bringup teleop_sim.launch.py                              # webcam 0, headless
     ros2 launch we_bringup teleop_sim.launch.py source:=/path/to/hand.mp4 loop:=true mode:=mda

@@ -5,14 +5,31 @@
 the arguments of its :data:`~we_bringup.pipeline.NODE_LAUNCHES` entry plus ``namespace`` and
 ``params_file``). Parameter files are ``config/<node>.yaml`` in we_bringup's share directory.
 
-:func:`launch_arguments`, :func:`node_entries`, :func:`node_launch_arguments` and
-:func:`node_launch_entry` are plain data and import no ``launch`` package, so tests compare them
+Precedence, lowest first (:func:`parameter_layers`): the defaults of the launch arguments that
+were not given, then the parameter file(s), then the fixed overrides and the arguments that were
+given (on the command line or by an including launch file). So a ``params_file`` always wins over
+a launch argument's default, and an argument overrides the file only when it is given. The
+launch description learns which arguments were given the only way ``launch`` allows: an
+``OpaqueFunction`` placed before the ``DeclareLaunchArgument`` actions sees the launch
+configurations ``ros2 launch`` (an ``IncludeLaunchDescription``) set before any declaration fills
+in a default (:func:`explicit_arguments`). The two layers are written as parameter files
+(:func:`layer_documents`); the defaults under the key ``/**/<node name>``, so that rcl, which
+merges entries of the same key across files and resolves the keys in the order they first
+appear, still lets a later file and the given arguments (key ``/**``) win.
+
+:func:`launch_arguments`, :func:`node_entries`, :func:`node_launch_arguments`,
+:func:`node_launch_entry`, :func:`explicit_arguments`, :func:`parameter_layers` and
+:func:`layer_documents` are plain data and import no ``launch`` package, so tests compare them
 with the runner's command lines and the nodes' parameters; only the ``*_launch_description``
 functions import ``launch`` and ``launch_ros`` (a full ROS 2 install: the Docker image).
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection, Iterable, Mapping
+from typing import Any
+
+from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
     NODE_LAUNCHES,
     PIPELINE,
@@ -24,11 +41,14 @@ from we_bringup.pipeline import (
 
 __all__ = [
     "SHARE_PACKAGE",
+    "explicit_arguments",
     "launch_arguments",
+    "layer_documents",
     "node_entries",
     "node_launch_arguments",
     "node_launch_description",
     "node_launch_entry",
+    "parameter_layers",
     "pipeline_launch_description",
 ]
 
@@ -92,6 +112,46 @@ def node_launch_entry(label: str) -> tuple:
     return node.package, node.executable, node.name, overrides, remaps
 
 
+def explicit_arguments(configurations: Mapping[str, str], names: Iterable[str]) -> frozenset[str]:
+    """Which of the launch arguments ``names`` were given: those already in the launch
+    ``configurations`` before their ``DeclareLaunchArgument`` ran (which sets only the missing
+    ones to their defaults)."""
+    return frozenset(name for name in names if name in configurations)
+
+
+def parameter_layers(
+    overrides: Iterable[tuple[str, Any]], values: Mapping[str, str], given: Collection[str]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(below_files, above_files)`` of an entry's ``overrides`` (``(parameter, value or
+    ArgumentBinding)``, as :func:`node_entries` gives them).
+
+    ``values`` are the launch arguments' values (given or default, strings); ``given`` names
+    those given explicitly. A binding of an argument not given goes below the parameter files,
+    typed; one of a given argument, and every fixed value, above them.
+    """
+    below: dict[str, Any] = {}
+    above: dict[str, Any] = {}
+    for parameter, value in overrides:
+        if isinstance(value, ArgumentBinding):
+            layer = above if value.argument in given else below
+            layer[parameter] = value.typed(values[value.argument])
+        else:
+            above[parameter] = list(value) if isinstance(value, tuple) else value
+    return below, above
+
+
+def layer_documents(
+    node_name: str | None, below: Mapping[str, Any], above: Mapping[str, Any]
+) -> tuple[dict | None, dict | None]:
+    """The two layers as parameter-file documents (None when a layer is empty): ``below`` under
+    ``/**/<node_name>``, ``above`` under ``/**`` (module docstring: why the keys differ)."""
+    if below and not node_name:
+        raise BringupError("argument defaults below a parameter file need the node's name")
+    low = {f"/**/{node_name}": {"ros__parameters": dict(below)}} if below else None
+    high = {"/**": {"ros__parameters": dict(above)}} if above else None
+    return low, high
+
+
 def _declare(arguments: tuple[tuple, ...]) -> list:
     from launch.actions import DeclareLaunchArgument
 
@@ -114,25 +174,50 @@ def _share_file(path: tuple[str, ...]):
     return PathJoinSubstitution([FindPackageShare(package), *rest])
 
 
-def _node(package, executable, name, namespace, files, overrides, remaps):
-    """One ``launch_ros`` Node; launch arguments stand where the entry has a binding."""
+def _layer_file(document: dict) -> str:
+    import tempfile
+
+    import yaml
+
+    with tempfile.NamedTemporaryFile(
+        "w", prefix="we_bringup_params_", suffix=".yaml", delete=False, encoding="utf-8"
+    ) as out:
+        yaml.safe_dump(document, out, default_flow_style=False)
+        return out.name
+
+
+def _given_then(names: tuple[str, ...], build) -> tuple:
+    """Two actions around the declarations: the first records which of ``names`` were given
+    (before any default is set), the second calls ``build(context, given)`` for the nodes."""
+    from launch.actions import OpaqueFunction
+
+    given: set[str] = set()
+
+    def record(context):
+        given.clear()
+        given.update(explicit_arguments(context.launch_configurations, names))
+
+    return (
+        OpaqueFunction(function=record),
+        OpaqueFunction(function=lambda context: build(context, frozenset(given))),
+    )
+
+
+def _node(context, given, package, executable, name, namespace, files, overrides, remaps):
+    """One ``launch_ros`` Node: the defaults of the arguments not given, its files, then the
+    fixed overrides and the given arguments (:func:`parameter_layers`)."""
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
-    from launch_ros.parameter_descriptions import ParameterValue
 
-    # Typed explicitly: launch would read "0" as an int and "true" as a bool, and a parameter
-    # declared as a string or a bool refuses the other type.
-    value_types = {"str": str, "bool": bool}
-
-    def value(v):
-        if isinstance(v, ArgumentBinding):
-            return ParameterValue(
-                LaunchConfiguration(v.argument), value_type=value_types[v.value_type]
-            )
-        return list(v) if isinstance(v, tuple) else v
+    names = {v.argument for _, v in overrides if isinstance(v, ArgumentBinding)}
+    values = {n: context.launch_configurations[n] for n in names}
+    low, high = layer_documents(name, *parameter_layers(overrides, values, given))
 
     def target(t):
         return LaunchConfiguration(t.argument) if isinstance(t, RemapBinding) else t
+
+    def layer(document):
+        return [_layer_file(document)] if document else []
 
     return Node(
         package=package,
@@ -140,7 +225,7 @@ def _node(package, executable, name, namespace, files, overrides, remaps):
         name=name,
         namespace=namespace,
         output="screen",
-        parameters=[*files, {parameter: value(v) for parameter, v in overrides}],
+        parameters=[*layer(low), *files, *layer(high)],
         remappings=[(topic, target(t)) for topic, t in remaps],
     )
 
@@ -149,11 +234,25 @@ def pipeline_launch_description(pipeline: Pipeline = PIPELINE):
     """teleop_sim.launch.py: every node of ``pipeline`` with its parameter file and bindings."""
     from launch import LaunchDescription
 
-    nodes = [
-        _node(package, executable, name, namespace, [_share_file(f) for f in files], *rest)
-        for package, executable, name, namespace, files, *rest in node_entries(pipeline)
-    ]
-    return LaunchDescription(_declare(launch_arguments(pipeline)) + nodes)
+    arguments = launch_arguments(pipeline)
+
+    def nodes(context, given):
+        return [
+            _node(
+                context,
+                given,
+                package,
+                executable,
+                name,
+                namespace,
+                [_share_file(f) for f in files],
+                *rest,
+            )
+            for package, executable, name, namespace, files, *rest in node_entries(pipeline)
+        ]
+
+    record, build = _given_then(tuple(a[0] for a in arguments), nodes)
+    return LaunchDescription([record, *_declare(arguments), build])
 
 
 def node_launch_description(label: str):
@@ -165,7 +264,12 @@ def node_launch_description(label: str):
     has_file = any(argument[0] == "params_file" for argument in arguments)
     files = [LaunchConfiguration("params_file")] if has_file else []
     package, executable, name, overrides, remaps = node_launch_entry(label)
-    node = _node(
-        package, executable, name, LaunchConfiguration("namespace"), files, overrides, remaps
-    )
-    return LaunchDescription([*_declare(arguments), node])
+
+    def node(context, given):
+        namespace = LaunchConfiguration("namespace")
+        return [
+            _node(context, given, package, executable, name, namespace, files, overrides, remaps)
+        ]
+
+    record, build = _given_then(tuple(a[0] for a in arguments), node)
+    return LaunchDescription([record, *_declare(arguments), build])
