@@ -45,7 +45,6 @@ import rclpy  # noqa: E402
 from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from we_bringup.fault_matrix import wait_until  # noqa: E402
 from we_bringup.pipeline import NAMESPACE, PIPELINE  # noqa: E402
 from we_bringup.runner import (  # noqa: E402
     ProcessCommand,
@@ -63,6 +62,14 @@ WARMUP_MESSAGES = 50
 PIPELINE_WARMUP_S = 6.0  # after the first filtered twist: discovery done, MediaPipe warm
 PIPELINE_WINDOW_S = 20.0
 STARTUP_TIMEOUT_S = 60.0
+
+
+def wait_until(predicate, timeout_s: float) -> bool:
+    """Poll ``predicate`` every 20 ms until it holds or ``timeout_s`` passed; its last value."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return bool(predicate())
 
 
 def emit(**fields: object) -> None:

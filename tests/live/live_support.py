@@ -20,10 +20,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from we_bringup.fault_matrix import parameters_of
 from we_bringup.runner import ProcessGroup
 from we_bringup.video import default_hands_dir
 from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
+
+from .harness.fault_matrix import parameters_of
 
 NAMESPACE = "/teleop"
 STARTUP_TIMEOUT_S = 90.0  # MediaPipe and PyBullet start in a few seconds; a loaded 2-core machine

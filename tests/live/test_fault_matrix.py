@@ -1,9 +1,9 @@
-"""The fault matrix on real rclpy: each fault of ``we_bringup.fault_matrix.CASES`` injected into
+"""The fault matrix on real rclpy: each fault of ``harness.fault_matrix.CASES`` injected into
 real processes, and the safety audit over what the filter published.
 
-Every case must give no unsafe output (``we_bringup.safety_audit``: non-finite, over a limit,
+Every case must give no unsafe output (``harness.safety_audit``: non-finite, over a limit,
 over the limiter's rate, non-zero without fresh inputs, a command left standing), stop and
-recover within the bounds the filter's behaviour defines (stated in ``we_bringup.fault_matrix``),
+recover within the bounds the filter's behaviour defines (stated in ``harness.fault_matrix``),
 and end every process it started with status 0 at SIGINT (those it killed on purpose excepted)
 with no traceback in any log. The same cases run in ``bench/bench_faults.py``, which prints what is
 measured here as JSON lines.
@@ -18,14 +18,14 @@ from __future__ import annotations
 import json
 
 import pytest
-from we_bringup.fault_matrix import (
+
+from .harness.fault_matrix import (
     CASES,
     CaseResult,
     run_camera_case,
     run_filter_case,
     run_pipeline_cases,
 )
-
 from .live_support import NO_HAND
 
 FILTER_CASES = [spec for spec in CASES if spec.group == "filter"]

@@ -19,8 +19,8 @@ from .live_support import NEEDS_HANDS, LivePipeline, Received, filter_parameters
 
 WINDOW_S = 5.0
 SETTLE_S = 1.0  # after the flow starts: the clutch engages and the filter has robot input
-# A liveness floor, not a speed target (those live in bench/bench_pipeline.py): the tracker reads the
-# video at 30 Hz, but on 2 cores shared by five processes it has been measured at 13-25 Hz.
+# A liveness floor, not a speed target (those live in bench/bench_pipeline.py): the tracker reads
+# the video at 30 Hz, but on 2 cores shared by five processes it has been measured at 13-25 Hz.
 MIN_HUMAN_RATE_HZ = 10.0
 MIN_ARM_TRAVEL_M = 0.02
 STALE_MARGIN_S = 0.02

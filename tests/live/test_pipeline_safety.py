@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import pytest
-from we_bringup.fault_matrix import parameters_of
 from we_filter.we_filter_node import WATCHDOG_PERIOD_S
 
+from .harness.fault_matrix import parameters_of
 from .live_support import (
     LivePipeline,
     Received,

@@ -3,7 +3,7 @@
 <package format="3">
   <name>we_bringup</name>
   <version>0.1.0</version>
-  <description>Bringup of the WE-Filter pipeline: its one description, the launch files and per-node parameter files, a runner for installs without ros2 launch, a rosbag2 recorder and player, a fault-injection relay and the fault matrix.</description>
+  <description>Bringup of the WE-Filter pipeline: its one description, the launch files and per-node parameter files, a runner for installs without ros2 launch, a rosbag2 recorder and player.</description>
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -16,8 +16,6 @@
   <exec_depend>robot_policy</exec_depend>
   <exec_depend>sim_robot</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <!-- relay_node.py: the parameter descriptors -->
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- the recorder and the player import the message classes of what they move on demand -->
   <exec_depend>builtin_interfaces</exec_depend>

@@ -8,8 +8,6 @@ setup(
             "we_pipeline = we_bringup.runner:main",
             "we_record = we_bringup.recorder_node:main",
             "we_bag_play = we_bringup.bag_player_node:main",
-            "we_relay = we_bringup.relay_node:main",
-            "we_faults = we_bringup.fault_matrix:main",
         ],
     },
 )

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m we_bringup.cpu_hog SECONDS [--processes N]
+    python -m tests.live.harness.cpu_hog SECONDS [--processes N]
 
 Starts ``N`` (default: the number of cores) processes that each spin in a pure-Python loop for
 ``SECONDS`` (at most :data:`MAX_SECONDS`) and then exit; the parent waits for them and exits 0.
@@ -43,7 +43,7 @@ def _child(seconds: float) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m we_bringup.cpu_hog",
+        prog="python -m tests.live.harness.cpu_hog",
         description="Keep every core busy for SECONDS (one busy process per core), then exit.",
     )
     parser.add_argument("seconds", type=float, help=f"how long, at most {MAX_SECONDS:g} s")

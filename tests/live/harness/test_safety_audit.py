@@ -17,27 +17,19 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from we_bringup.errors import BringupError
-from we_bringup.fault_matrix import operator_twist, planner_twist
-from we_bringup.safety_audit import (
+from we_filter.parameters import SessionConfig
+from we_filter.session import WATCHDOG_PERIOD_NS, FilterSession
+from we_filter.stamped import StampedTwist
+
+from .fault_matrix import operator_twist, planner_twist
+from .safety_audit import (
     KINDS,
     AuditLimits,
     Sample,
     audit,
-    audit_bag,
     time_to_recover,
     time_to_stop,
 )
-from we_filter.bag_io import (
-    FLOAT64,
-    TWIST_STAMPED,
-    TYPESTORE,
-    BagWriter,
-    float64_msg,
-    twist_stamped_msg,
-)
-from we_filter.parameters import SessionConfig
-from we_filter.session import WATCHDOG_PERIOD_NS, FilterSession
-from we_filter.stamped import StampedTwist
 
 CONFIG = SessionConfig()
 LIMITS = AuditLimits.from_parameters(CONFIG.as_parameters())
@@ -406,7 +398,7 @@ def test_inputs_from_before_a_clock_jump_back_are_not_available_after_it():
     assert audit(outputs, human, robot, LIMITS).unsafe == 0
 
 
-# ------------------------------------------------------------------ limits, metrics, bags
+# ------------------------------------------------------------------ limits, metrics, bytes
 
 
 def test_limits_come_from_the_parameters_with_the_stop_ramp_bound():
@@ -441,48 +433,21 @@ def test_time_to_stop_and_to_recover_are_the_first_zero_and_non_zero_outputs():
     assert time_to_stop(outputs, 45, 0) is None
 
 
-def test_audit_bag_reads_the_recorders_topics_and_counts_what_it_finds(tmp_path, clean):
-    bag = tmp_path / "bag"
-    topics = {
-        "/teleop/filtered_twist": TWIST_STAMPED,
-        "/teleop/human_twist": TWIST_STAMPED,
-        "/teleop/robot_twist": TWIST_STAMPED,
-        "/teleop/filtered_gripper": FLOAT64,
-    }
-    k = len(clean.outputs) // 2
-    streams = replaced(clean, k, [0.0, 0.0, 0.0, 0.0, 0.0, 5.0])  # over the angular limit
-    records = [("/teleop/filtered_twist", s) for s in streams.outputs]
-    records += [("/teleop/human_twist", s) for s in streams.human]
-    records += [("/teleop/robot_twist", s) for s in streams.robot]
-    with BagWriter(bag, topics) as writer:
-        for topic, s in sorted(records, key=lambda r: r[1].receipt_ns):
-            msg = twist_stamped_msg(StampedTwist(s.stamp_ns, FRAME, np.asarray(s.values)))
-            writer.write(topic, s.receipt_ns, msg)
-        writer.write("/teleop/filtered_gripper", streams.end_ns, float64_msg(1.0))
-    report = audit_bag(bag, LIMITS)
-    assert report.outputs == len(streams.outputs)
-    assert report.grippers == 1
-    assert report.counts["over_limit"] == 2  # the twist and the gripper
-    assert report.counts["over_rate"] >= 1
-
-
-def test_audit_bag_refuses_a_bag_without_filtered_twists(tmp_path):
-    bag = tmp_path / "bag"
-    with BagWriter(bag, {"/teleop/human_twist": TWIST_STAMPED}) as writer:
-        writer.write(
-            "/teleop/human_twist", T0, twist_stamped_msg(StampedTwist(T0, FRAME, np.zeros(6)))
-        )
-    with pytest.raises(BringupError, match="no /teleop/filtered_twist"):
-        audit_bag(bag, LIMITS)
-
-
 @pytest.mark.parametrize("frame", ["", "panda_link0", "a_frame_id_of_twenty!"])
 def test_samples_read_from_cdr_bytes_equal_the_messages_values(frame):
-    twist = StampedTwist(1_234_567_890_123, frame, np.array([0.1, -2.5, 3e-9, 1e300, -0.0, 7.0]))
-    data = bytes(TYPESTORE.serialize_cdr(twist_stamped_msg(twist), TWIST_STAMPED))
-    sample = Sample.of_twist_stamped_cdr(5, data)
-    assert sample == Sample(5, twist.stamp_ns, tuple(twist.twist.tolist()))
-    gripper = bytes(TYPESTORE.serialize_cdr(float64_msg(-0.03), FLOAT64))
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64
+
+    values = (0.1, -2.5, 3e-9, 1e300, -0.0, 7.0)
+    msg = TwistStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1_234, 567_890_123
+    msg.header.frame_id = frame
+    msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = values[:3]
+    msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z = values[3:]
+    sample = Sample.of_twist_stamped_cdr(5, serialize_message(msg))
+    assert sample == Sample(5, 1_234_567_890_123, values)
+    gripper = serialize_message(Float64(data=-0.03))
     assert Sample.of_float64_cdr(9, gripper) == Sample(9, 9, (-0.03,))
 
 

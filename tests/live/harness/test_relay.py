@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from we_bringup.errors import BringupError
-from we_bringup.relay import LinkModel, LinkSettings
+
+from .relay import LinkModel, LinkSettings
 
 MS = 1_000_000
 

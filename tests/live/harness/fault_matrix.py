@@ -3,24 +3,25 @@ and the safety audit over what they published.
 
 Usage::
 
-    we_faults [--case NAME ...] [--out DIR] [--list]
+    python -m tests.live.harness.fault_matrix [--case NAME ...] [--out DIR] [--list]
 
-prints one JSON object per case and a summary line (the format of ``bench/*.py``); exit status
-1 when any case had an unsafe output or a problem (a process that crashed or left a traceback, a
-bound exceeded), 0 otherwise. ``tests/live/test_fault_matrix.py`` and ``bench/bench_faults.py`` run the
-same cases through :func:`run_cases`.
+(from the repository root, with the venv's interpreter) prints one JSON object per case and a
+summary line (the format of ``bench/bench_*.py``); exit status 1 when any case had an unsafe
+output or a problem (a process that crashed or left a traceback, a bound exceeded), 0 otherwise.
+``tests/live/test_fault_matrix.py`` runs the same cases through :func:`run_cases`,
+``bench/bench_faults.py`` through this command line.
 
 Three groups of cases (:data:`CASES`):
 
 * **filter**: ``we_filter_node`` alone (the pipeline's parameter file), fed by this process: an
   operator at 30 Hz and a planner at 60 Hz (:func:`operator_twist`, :func:`planner_twist`:
   they move, exceed the speed limits, reverse suddenly, so the clamp and the output limiter
-  work), directly or through a ``we_relay`` process. Each case runs :data:`STEADY_S` of normal
-  flow, the fault, :data:`AFTER_S` of normal flow, then the inputs stop and the dead-man must
-  stop the arm. Faults: 30 % of the human or of the robot twists lost; the planner delayed by
-  50-500 ms; a 1 kHz burst of human twists; one busy process per core beside the filter
-  (``python -m we_bringup.cpu_hog``); the filter on ``use_sim_time`` with the ``/clock`` this
-  process publishes jumping back 2 s, or forward 5 s.
+  work), directly or through a relay process (:mod:`.relay_node`). Each case runs
+  :data:`STEADY_S` of normal flow, the fault, :data:`AFTER_S` of normal flow, then the inputs
+  stop and the dead-man must stop the arm. Faults: 30 % of the human or of the robot twists
+  lost; the planner delayed by 50-500 ms; a 1 kHz burst of human twists; one busy process per
+  core beside the filter (:mod:`.cpu_hog`); the filter on ``use_sim_time`` with the ``/clock``
+  this process publishes jumping back 2 s, or forward 5 s.
 * **pipeline**: the four nodes as ``we_pipeline`` starts them (:mod:`we_bringup.runner`, the
   looping hand video); each node in turn is killed (SIGKILL), and restarted 1 s later.
 * **camera**: ``hand_tracker_node`` on the hand video with ``source_loop:=false`` and the filter,
@@ -28,12 +29,12 @@ Three groups of cases (:data:`CASES`):
   twist); the video ends.
 
 What each case reports (:class:`CaseResult`): the audit's counts of unsafe outputs by kind
-(:mod:`we_bringup.safety_audit`, over the whole run of the case's filter process, counted within
+(:mod:`.safety_audit`, over the whole run of the case's filter process, counted within
 the case's window), the time to stop and the time to recover with their bounds, the messages
 seen, and problems. Every process the case started must end with status 0 at SIGINT (those it
 killed on purpose excepted) and no process log may hold a Python traceback.
 
-**The probe.** This process's node (:class:`Probe`, :mod:`we_bringup.fault_probe_node`) keeps
+**The probe.** This process's node (:class:`Probe`, :mod:`.fault_probe_node`) keeps
 every message as numbers read from its serialised bytes, with its receive time: a slow or paused
 recorder would lose outputs at 1 kHz and look as if the pipeline paused. It subscribes to the
 filter's inputs twice, reliable and best effort (as the filter does), and takes each input at its
@@ -62,7 +63,6 @@ import json
 import math
 import os
 import signal
-import sys
 import tempfile
 import threading
 import time
@@ -74,22 +74,22 @@ from typing import Any
 
 import numpy as np
 import yaml
-from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
-
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import NAMESPACE, PIPELINE
-from we_bringup.relay import LinkSettings
 from we_bringup.runner import (
     ExitReport,
     ProcessCommand,
     ProcessGroup,
     RunOptions,
     _log_tail,
-    find_executable,
     node_command,
     prepare,
 )
-from we_bringup.safety_audit import (
+from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
+
+from . import module_argv, process_env
+from .relay import LinkSettings
+from .safety_audit import (
     KINDS,
     AuditLimits,
     AuditReport,
@@ -205,7 +205,7 @@ def wait_until(predicate: Callable[[], bool], timeout_s: float, poll_s: float = 
 
 
 class Probe:
-    """A :class:`~we_bringup.fault_probe_node.FaultProbeNode` in its own context, spun on a
+    """A :class:`~.fault_probe_node.FaultProbeNode` in its own context, spun on a
     thread; :meth:`close` stops both."""
 
     def __init__(self, record: Mapping[str, type]) -> None:
@@ -213,7 +213,7 @@ class Probe:
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
 
-        from we_bringup.fault_probe_node import FaultProbeNode
+        from .fault_probe_node import FaultProbeNode
 
         self._context = Context()
         rclpy.init(context=self._context)
@@ -321,7 +321,7 @@ class Feeder:
     """The operator and the planner of a filter case, on a thread: human twists at ``rates
     ["human"]`` and robot twists at ``rates["robot"]`` (Hz), each on its ``route``: ``direct``
     (``human_twist``, ``robot_twist``), ``relay`` (``human_twist_raw``, ``robot_twist_raw``,
-    which a ``we_relay`` process forwards) or ``off``. Stamps come from ``clock`` (ns); the values
+    which a relay process forwards) or ``off``. Stamps come from ``clock`` (ns); the values
     from the wall time since the start, so a clock jump does not change the motion."""
 
     def __init__(self, probe: Probe, clock: Callable[[], int]) -> None:
@@ -430,24 +430,24 @@ def filter_command(*, use_sim_time: bool = False) -> ProcessCommand:
 
 
 def relay_command(label: str, kind: str, settings: LinkSettings, msgtype: str) -> ProcessCommand:
-    """``we_relay`` from ``<kind>_twist_raw`` to ``<kind>_twist``."""
+    """The relay node (:mod:`.relay_node`) from ``<kind>_twist_raw`` to ``<kind>_twist``."""
     parameters = {
         "message_type": msgtype,
         "drop_fraction": float(settings.drop_fraction),
         "delay_s": float(settings.delay_s),
         "seed": int(settings.seed),
     }
-    argv = [str(find_executable("we_bringup", "we_relay")), "--ros-args"]
+    argv = [*module_argv("relay_node"), "--ros-args"]
     argv += ["-r", f"__ns:={NAMESPACE}", "-r", f"__node:={label}"]
     argv += ["-r", f"in:={kind}_twist_raw", "-r", f"out:={kind}_twist"]
     for name, value in parameters.items():
         argv += ["-p", f"{name}:={value}"]
-    return ProcessCommand(label, "we_bringup", "we_relay", tuple(argv), (), parameters)
+    return ProcessCommand(label, "harness", "relay_node", tuple(argv), (), parameters)
 
 
 def hog_command(seconds: float) -> ProcessCommand:
-    argv = (sys.executable, "-m", "we_bringup.cpu_hog", f"{seconds:g}")
-    return ProcessCommand("cpu_hog", "we_bringup", "cpu_hog", argv, (), {})
+    argv = (*module_argv("cpu_hog"), f"{seconds:g}")
+    return ProcessCommand("cpu_hog", "harness", "cpu_hog", argv, (), {})
 
 
 def dump_streams(path: Path, streams: Mapping[str, Sequence[Sample]]) -> None:
@@ -664,7 +664,7 @@ class FilterRig:
         ]
         self.hog_s = FAULT_S
         commands.append(hog_command(self.hog_s))
-        self.group = ProcessGroup(commands, env=dict(os.environ), log_dir=work / "logs")
+        self.group = ProcessGroup(commands, env=process_env(os.environ), log_dir=work / "logs")
         self.probe = Probe(
             {
                 "human_twist": TwistStamped,
@@ -1196,10 +1196,10 @@ def run_cases(
 
 
 def main(argv: Sequence[str] | None = None, *, strict: bool = True) -> int:
-    """``we_faults``; exit status 1 when the matrix could not run or (``strict``, the default)
-    when a case failed: an unsafe output, a problem, a bound exceeded."""
+    """The matrix's command line; exit status 1 when the matrix could not run or (``strict``,
+    the default) when a case failed: an unsafe output, a problem, a bound exceeded."""
     parser = argparse.ArgumentParser(
-        prog="we_faults",
+        prog="python -m tests.live.harness.fault_matrix",
         description="Run the fault matrix on this install: one JSON line per case and a summary.",
     )
     parser.add_argument(
@@ -1209,7 +1209,13 @@ def main(argv: Sequence[str] | None = None, *, strict: bool = True) -> int:
         "--out", type=Path, default=None, help="work directory (default: a temporary one)"
     )
     parser.add_argument("--list", action="store_true", help="list the cases and exit")
+    parser.add_argument(
+        "--report-only",
+        action="store_true",
+        help="exit 0 when cases fail (1 only when the matrix could not run), as a benchmark does",
+    )
     args = parser.parse_args(argv)
+    strict = strict and not args.report_only
     if args.list:
         for spec in CASES:
             print(f"{spec.name:<24} {spec.description}")

@@ -1,4 +1,4 @@
-"""A lossy, slow link between a publisher and a subscriber, without ROS: what ``we_relay`` does.
+"""A lossy, slow link between a publisher and a subscriber, without ROS: what the relay node does.
 
 :class:`LinkModel` decides, per message offered to it, whether the link loses it (a seeded
 ``random.Random``: each message is dropped with probability ``drop_fraction``, independently of

@@ -6,9 +6,9 @@ never early), not a latency.
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
@@ -16,8 +16,10 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from std_msgs.msg import String
-from we_bringup.relay import LinkModel, LinkSettings
-from we_bringup.relay_node import RelayNode
+
+from . import module_argv, process_env
+from .relay import LinkModel, LinkSettings
+from .relay_node import RelayNode
 
 MESSAGES = 60
 STOP_TIMEOUT_S = 15.0
@@ -89,7 +91,8 @@ def test_the_relay_delays_every_message_of_any_type_and_keeps_the_order(make_nod
 
 def run_relay(*ros_args: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "we_bringup.relay_node", "--ros-args", *ros_args],
+        [*module_argv("relay_node"), "--ros-args", *ros_args],
+        env=process_env(os.environ),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,

@@ -10,7 +10,7 @@ Reading a few fields out of the bytes costs microseconds where building the mess
 and keeping numbers instead of thousands of message objects keeps the garbage collector's pauses
 short: at a 1 kHz burst a slow or paused recorder falls behind, loses what the publisher's
 history no longer holds, and looks, by its receive times, as if the pipeline had paused.
-:meth:`FaultProbeNode.publisher` adds a publisher. :mod:`we_bringup.fault_matrix` spins the node
+:meth:`FaultProbeNode.publisher` adds a publisher. :mod:`.fault_matrix` spins the node
 on a thread of its own (its own ``rclpy`` context) and publishes from other threads.
 """
 

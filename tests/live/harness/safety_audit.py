@@ -3,9 +3,8 @@
 The streams are what a subscriber saw: the filter's ``filtered_twist`` (and ``filtered_gripper``)
 and the ``human_twist`` and ``robot_twist`` the filter listens to (after any relay), each message
 a :class:`Sample`: its receive time (the subscriber's clock), its ``header.stamp`` and its values.
-They come from a test's probe or from a bag ``we_record`` wrote (:func:`audit_bag`: the log time is
-the receive time). :class:`AuditLimits` holds the filter's parameters (from its parameter values,
-:meth:`AuditLimits.from_parameters`) and the audit's own margins.
+They come from a test's probe. :class:`AuditLimits` holds the filter's parameters (from its
+parameter values, :meth:`AuditLimits.from_parameters`) and the audit's own margins.
 
 **Which clock.** The rules about the filter's own behaviour are checked on the output's header
 stamps: with ``output_stamp: now`` (required: :meth:`AuditLimits.from_parameters` refuses
@@ -75,24 +74,19 @@ from __future__ import annotations
 
 import bisect
 import math
-import os
 import struct
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from we_bringup.errors import BringupError
 from we_common.geometry import vector_norm
-from we_filter.bag_io import FLOAT64, TWIST_STAMPED, bag_topics, read_bag
 from we_filter.errors import WEFilterError
 from we_filter.limiter import MAX_STEP_S
-from we_filter.messages import twist_from_twist_stamped
 from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
 from we_filter.parameters import SessionConfig
 from we_filter.session import WATCHDOG_PERIOD_S
-
-from we_bringup.errors import BringupError
-from we_bringup.pipeline import NAMESPACE
 
 __all__ = [
     "KINDS",
@@ -101,7 +95,6 @@ __all__ = [
     "Sample",
     "Violation",
     "audit",
-    "audit_bag",
     "time_to_recover",
     "time_to_stop",
 ]
@@ -149,13 +142,6 @@ class Sample:
         except (IndexError, KeyError, struct.error) as err:
             raise BringupError(f"{len(data)} bytes are not a CDR Float64: {err}") from err
         return cls(int(receipt_ns), int(receipt_ns), (value,))
-
-    @classmethod
-    def of_twist_stamped(cls, receipt_ns: int, msg: Any) -> Sample:
-        """A ``geometry_msgs/TwistStamped``-shaped message (rclpy's or a bag's) received at
-        ``receipt_ns``."""
-        twist = twist_from_twist_stamped(msg)
-        return cls(int(receipt_ns), twist.stamp_ns, tuple(twist.twist.tolist()))
 
 
 @dataclass(frozen=True, slots=True)
@@ -518,41 +504,3 @@ def _first(outputs: Sequence[Sample], since: int, origin: int, *, zero: bool) ->
         if out.receipt_ns >= since and out.is_zero == zero:
             return (out.stamp_ns - origin) / NS_PER_S
     return None
-
-
-def audit_bag(
-    path: str | os.PathLike[str],
-    limits: AuditLimits,
-    namespace: str = NAMESPACE,
-) -> AuditReport:
-    """:func:`audit` over a bag (the recorder's log times are the receive times; a gripper
-    output's stamp is its log time); :class:`BringupError` when it cannot be read or has no
-    ``filtered_twist``."""
-    ns = namespace.rstrip("/")
-    wanted = {
-        f"{ns}/filtered_twist": TWIST_STAMPED,
-        f"{ns}/human_twist": TWIST_STAMPED,
-        f"{ns}/robot_twist": TWIST_STAMPED,
-        f"{ns}/filtered_gripper": FLOAT64,
-    }
-    streams: dict[str, list[Sample]] = {topic: [] for topic in wanted}
-    try:
-        present = bag_topics(path)
-        topics = {t: ty for t, ty in wanted.items() if t in present}
-        if f"{ns}/filtered_twist" not in topics:
-            raise BringupError(f"bag {os.fspath(path)!r} has no {ns}/filtered_twist")
-        for record in read_bag(path, topics):
-            if record.topic.endswith("/filtered_gripper"):
-                sample = Sample(record.log_time_ns, record.log_time_ns, (float(record.msg.data),))
-            else:
-                sample = Sample.of_twist_stamped(record.log_time_ns, record.msg)
-            streams[record.topic].append(sample)
-    except WEFilterError as err:
-        raise BringupError(str(err)) from err
-    return audit(
-        streams[f"{ns}/filtered_twist"],
-        streams[f"{ns}/human_twist"],
-        streams[f"{ns}/robot_twist"],
-        limits,
-        grippers=streams[f"{ns}/filtered_gripper"],
-    )

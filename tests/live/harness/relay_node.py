@@ -1,13 +1,14 @@
-"""``we_relay``: a lossy, slow link as a node, for fault injection between two pipeline nodes.
+"""The relay (node ``we_relay``): a lossy, slow link for fault injection between two nodes.
 
 Usage::
 
-    we_relay --ros-args -r __ns:=/teleop -p message_type:=geometry_msgs/msg/TwistStamped \\
+    python -m tests.live.harness.relay_node --ros-args -r __ns:=/teleop \\
+        -p message_type:=geometry_msgs/msg/TwistStamped \\
         -r in:=human_twist_raw -r out:=human_twist -p drop_fraction:=0.3 -p delay_s:=0.1 -p seed:=1
 
 It subscribes to ``in`` and republishes on ``out`` (remap both), any message type, as serialised
 bytes (``raw=True``: the message, its stamp included, is passed on unchanged). What is lost and
-when the rest comes out is decided by :class:`we_bringup.relay.LinkModel` (seeded, independent
+when the rest comes out is decided by :class:`.relay.LinkModel` (seeded, independent
 drops with probability ``drop_fraction``; every message ``delay_s`` late, order kept) on the
 monotonic clock, so a delay is real time even under ``use_sim_time``. Delayed messages leave from a
 thread of their own that sleeps until the next one is due, so the delay does not depend on the
@@ -31,10 +32,10 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from we_bringup.errors import BringupError
 from we_bringup.message_types import message_class
-from we_bringup.relay import MAX_DELAY_S, LinkModel, LinkSettings
+
+from .relay import MAX_DELAY_S, LinkModel, LinkSettings
 
 __all__ = ["NODE_NAME", "RelayNode", "main"]
 

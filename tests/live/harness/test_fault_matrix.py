@@ -8,10 +8,11 @@ from __future__ import annotations
 import json
 
 import pytest
-from we_bringup import fault_matrix
-from we_bringup.fault_matrix import CASES, CaseResult, main, stop_bound_s
-from we_bringup.safety_audit import KINDS, AuditLimits
 from we_filter.parameters import SessionConfig
+
+from . import fault_matrix
+from .fault_matrix import CASES, CaseResult, main, stop_bound_s
+from .safety_audit import KINDS, AuditLimits
 
 LIMITS = AuditLimits.from_parameters(SessionConfig().as_parameters())
 
@@ -74,13 +75,13 @@ def test_stop_bounds_add_the_timeout_the_ramp_the_watchdog_and_the_margin():
     assert stop_bound_s(LIMITS, "jump") == pytest.approx(ramp)
 
 
-def test_we_faults_lists_its_cases(capsys):
+def test_the_command_line_lists_its_cases(capsys):
     assert main(["--list"]) == 0
     listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
     assert listed == [spec.name for spec in CASES]
 
 
-def test_we_faults_refuses_an_unknown_case_with_status_1(capsys, tmp_path):
+def test_the_command_line_refuses_an_unknown_case_with_status_1(capsys, tmp_path):
     assert main(["--case", "no_such_case", "--out", str(tmp_path)]) == 1
     summary = json.loads(capsys.readouterr().out.splitlines()[-1])
     assert summary["name"] == "faults.summary"
