@@ -197,10 +197,21 @@ def _matches_node_in_namespace(key: str, node: str) -> bool:
     return key in ("/**", f"/**/{node}", f"/{NAMESPACE}/{node}", f"/{NAMESPACE}/*")
 
 
+# Parameter files not named after their node: the robot profiles (for we_filter) and MoveIt Servo's
+# overlay (for servo_node, whose namespace is Servo's own).
+NODE_OF_CONFIG = {"generic": "we_filter", "panda": "we_filter"}
+NOT_IN_TELEOP = {"servo_overlay": "/**/servo_node"}
+
+
 def test_every_parameter_file_applies_to_its_node_in_the_teleop_namespace(workspace):
     problems = []
     for _, path in _config_files(workspace):
-        node = path.stem
+        if path.stem in NOT_IN_TELEOP:
+            keys, expected = list(yaml.safe_load(path.read_text(encoding="utf-8"))), NOT_IN_TELEOP
+            if keys != [expected[path.stem]]:
+                problems.append(f"{path.name}: keys {keys}, expected [{expected[path.stem]!r}]")
+            continue
+        node = NODE_OF_CONFIG.get(path.stem, path.stem)
         for key in yaml.safe_load(path.read_text(encoding="utf-8")):
             if not _matches_node_in_namespace(str(key), node):
                 problems.append(

@@ -27,6 +27,9 @@ SPECS_OF_PACKAGE = {
     "sim_robot": SIM_ROBOT,
     "we_filter": WE_FILTER,
 }
+# Files beside the nodes' own: the robot profiles (test_robot_profiles.py) and MoveIt Servo's
+# overlay (tests/test_servo_recipe.py).
+OTHER_FILES = ("generic.yaml", "panda.yaml", "servo_overlay.yaml")
 # Files that set every parameter of their node at its default (the others leave some to the
 # launch arguments, e.g. the hand tracker's source).
 AT_DEFAULTS = ("robot_policy", "sim_robot")
@@ -42,7 +45,8 @@ def _parameters(node: str) -> dict:
 
 
 def test_every_file_in_config_is_the_file_of_a_pipeline_node():
-    assert sorted(p.name for p in CONFIG.iterdir()) == sorted(f"{node}.yaml" for node in NODES)
+    files = sorted(p.name for p in CONFIG.iterdir() if p.name not in OTHER_FILES)
+    assert files == sorted(f"{node}.yaml" for node in NODES)
 
 
 @pytest.mark.parametrize("node", NODES)
