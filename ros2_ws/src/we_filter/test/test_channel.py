@@ -114,11 +114,12 @@ def test_the_gripper_channel_has_no_rate_limit():
 def test_an_action_stop_ramps_the_twist_and_zeroes_the_gripper_at_once():
     ch = channel("action")
     ch.record(np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.05]), T0)
-    ch.stop_deadline = T0 + 200_000_000
-    step = ch.ramp_step(T0 + 10_000_000)
+    deadline = T0 + 200_000_000
+    step = ch.ramp_step(T0 + 10_000_000, deadline)
     assert step[0] == pytest.approx(0.5 - 5.0 * 0.01)  # 5 m/s² for 10 ms
     assert step[6] == 0.0
-    np.testing.assert_array_equal(ch.ramp_step(T0 + 300_000_000), np.zeros(7))  # past the deadline
+    past = ch.ramp_step(T0 + 300_000_000, deadline)
+    np.testing.assert_array_equal(past, np.zeros(7))
 
 
 def test_acceptance_of_the_action_window_splits_twist_and_gripper_columns():

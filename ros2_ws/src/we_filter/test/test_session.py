@@ -671,14 +671,16 @@ def test_diagnostics_count_drops_and_report_them_since_the_last_report():
     assert first.level == 1
 
 
-def test_diagnostics_warn_while_the_deadman_holds():
+def test_diagnostics_are_ok_while_the_deadman_holds():
+    # Issue 18: an operator who lets go is the normal idle case, not a warning.
     s = primed(mode="passthrough", robot_timeout_s=5.0)
     s.on_human_twist(tw(T0 + MS), T0 + MS)
     s.tick(T0 + S)
     report = s.diagnostics(T0 + S)
-    assert report.level == 1
+    assert report.level == 0
     assert "dead-man" in report.message
     assert ("holding_twist", "true") in report.key_values()
+    assert ("output_state_twist", "STOPPED") in report.key_values()
 
 
 def test_diagnostics_error_after_frame_refusals():

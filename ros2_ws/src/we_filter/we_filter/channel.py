@@ -10,11 +10,12 @@ limits and output message:
 * :data:`GRIPPER`, ``[g]`` (m/s, positive opens; no frame): clamped to ``|g| <= max_gripper``;
   no rate limit; published as a :class:`~we_filter.stamped.StampedScalar`.
 
-A :class:`Channel` runs one filter (its previous-step state, its dead-man, its stop ramp) over
+A :class:`Channel` runs one filter (its previous-step state, its inputs, its output state) over
 the concatenation of its parts: ``"twist"`` (6 DOF) and ``"gripper"`` (1 DOF) in the node's split
 arrangement, ``"action"`` (7 DOF, twist then gripper) over the whole action vector. Its limiter,
 when it has a twist part, acts on that part only. The stop rules that use a channel's state live
-in :mod:`we_filter.stops`; which rule applies when is the session's (:mod:`we_filter.session`).
+in :mod:`we_filter.stops`; its output state machine is :mod:`we_filter.output_state`, driven by
+:mod:`we_filter.stage`.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from we_common.geometry import clamp_norm
 
 from we_filter.limiter import LimitedCommand, TwistRateLimiter
 from we_filter.output import FilterDebug, LogEvent, SessionOutput, SolverFlags
+from we_filter.output_state import OutputState
 from we_filter.parameters import SessionConfig
 from we_filter.stamped import TWIST_DOF, StampedScalar, StampedTwist
 
@@ -132,17 +134,8 @@ class Channel:
         self.filter = filt
         # The accepted flags of the last diagnostics_window filter steps, each (dof,).
         self.window: deque[npt.NDArray[np.bool_]] = deque(maxlen=config.diagnostics_window)
-        self.robot_stale = False  # the last human step found no fresh robot input
-        self.stop_deadline: int | None = None  # set while a stop ramps down: zero by then
-        self.hold_after_stop = False  # a dead-man stop: hold once the ramp reaches zero
-        # Set while an early stop (begun ahead of an input deadline, not committed) ramps down or
-        # rests at its zero: the deadline it was begun for. It ends when an input moves the
-        # deadline past it (filtering resumes) or when the deadline passes (the rule commits).
-        self.early_for: int | None = None
-        # The velocity-clamped output of the last filter step while the limiter keeps the command
-        # short of it; the watchdog steps towards it until reached (see FilterSession.tick).
-        self.catch_up: FloatArray | None = None
-        self.holding = True  # nothing commanded yet, so nothing to stop
+        # The output stage's state machine (IDLE, FOLLOWING, stops, pause): we_filter.output_state.
+        self.state = OutputState(self.dof)
         self.last_human_stamp: int | None = None
         self.human_time: int | None = None  # min(stamp, arrival): what the dead-man measures
         self.last_robot_stamp: int | None = None
@@ -154,16 +147,6 @@ class Channel:
         return f"Channel({self.name!r}, labels={self.labels})"
 
     # ------------------------------------------------------------------ state
-
-    @property
-    def stopping(self) -> bool:
-        """A stop ramp is in progress."""
-        return self.stop_deadline is not None
-
-    @property
-    def resting(self) -> bool:
-        """An early stop has sent its final zero; its deadline has not passed yet."""
-        return self.early_for is not None and not self.stopping
 
     def carries(self, part: Part) -> bool:
         """Whether ``part`` is one of the channel's parts."""
@@ -255,15 +238,14 @@ class Channel:
             return None
         return self.limiter.stop_time_ns(None if command is None else self.limited_part(command))
 
-    def ramp_step(self, now_ns: int) -> FloatArray:
-        """The next command of the stop ramp: the limited part one rate-limited step towards
-        zero while ``now_ns`` is before the ramp's deadline, zero from then on (recorded as sent);
-        the other parts zero at once."""
+    def ramp_step(self, now_ns: int, deadline_ns: int | None) -> FloatArray:
+        """The next command of a stop ramp whose deadline is ``deadline_ns``: the limited part one
+        rate-limited step towards zero while ``now_ns`` is before the deadline, zero from then
+        on; the other parts zero at once. Nothing is recorded (the caller records what it
+        sends)."""
         command = self.zeros()
         if self.limiter is None or self._limited is None:
             return command
-        if self.stop_deadline is not None and now_ns < self.stop_deadline:
-            command[self._limited] = self.limiter.step(np.zeros(TWIST_DOF), now_ns).command
-        else:
-            self.limiter.record(np.zeros(TWIST_DOF), now_ns)
+        if deadline_ns is not None and now_ns < deadline_ns:
+            command[self._limited] = self.limiter.propose(np.zeros(TWIST_DOF), now_ns).command
         return command

@@ -50,9 +50,12 @@ import numpy.typing as npt
 
 from we_filter.channel import GRIPPER, TWIST, TWIST_LABELS, Channel
 from we_filter.numeric import NumericStats
+from we_filter.output_state import State
 
 __all__ = [
     "COUNTERS",
+    "HOLDING",
+    "holding",
     "NUMERIC_KEYS",
     "ActionWindow",
     "DiagnosticsReport",
@@ -72,6 +75,7 @@ COUNTERS = (
     "stale_human",
     "stale_robot",
     "deadman_stops",
+    "presence_stops",
     "anticipated_stops",
     "frame_refused",
     "clamped",
@@ -84,6 +88,15 @@ COUNTERS = (
 #: The diagnostics keys of the numeric solver's counters (mode ``we_numeric``), each the
 #: :class:`~we_filter.numeric.NumericStats` field of the same name without ``numeric_``.
 NUMERIC_KEYS = ("numeric_solved", "numeric_converged", "numeric_returned_x0", "numeric_violated")
+
+
+HOLDING = frozenset({State.IDLE, State.STOPPED, State.PAUSED})
+"""The output states in which a channel holds: nothing commanded, or a stop completed."""
+
+
+def holding(channel: Channel) -> bool:
+    """Whether ``channel`` holds (its output state is one of :data:`HOLDING`)."""
+    return channel.state.state in HOLDING
 
 
 def numeric_counts(stats: NumericStats) -> dict[str, int]:
@@ -170,7 +183,7 @@ class ActionWindow:
         return (
             self._gripper_product is not None
             and len(self._gripper.window) > 0
-            and not self._gripper.holding
+            and not holding(self._gripper)
         )
 
 
@@ -205,6 +218,9 @@ class DiagnosticsReport:
     counters: dict[str, int]
     new_counts: dict[str, int]
     solver: NumericStats | None = None
+    state_twist: str = State.IDLE.name
+    state_gripper: str = State.IDLE.name
+    operator_present: bool | None = None
 
     def key_values(self) -> list[tuple[str, str]]:
         """Flat ``(key, value)`` strings for diagnostic_msgs/KeyValue."""
@@ -218,6 +234,10 @@ class DiagnosticsReport:
             ("window_steps", str(self.window_steps)),
             ("holding_twist", str(self.holding_twist).lower()),
             ("holding_gripper", str(self.holding_gripper).lower()),
+            ("output_state_twist", self.state_twist),
+            ("output_state_gripper", self.state_gripper),
+            ("paused", str(self.state_twist in _PAUSED).lower()),
+            ("operator_present", _tristate(self.operator_present)),
         ]
         pairs += [
             (f"per_dof_acceptance_eq5_{label}", f"{ratio:.6g}")
@@ -227,6 +247,13 @@ class DiagnosticsReport:
         if self.solver is not None:
             pairs += [(key, str(count)) for key, count in numeric_counts(self.solver).items()]
         return pairs
+
+
+_PAUSED = (State.PAUSING.name, State.PAUSED.name)
+
+
+def _tristate(value: bool | None) -> str:
+    return "unknown" if value is None else str(value).lower()
 
 
 def status_name(node_name: str) -> str:
@@ -245,11 +272,17 @@ def diagnostics_report(
     new_counts: dict[str, int],
     action: ActionWindow | None = None,
     solver: NumericStats | None = None,
+    robot_timeout_ns: int | None = None,
+    operator_present: bool | None = None,
 ) -> DiagnosticsReport:
     """The report of the channels carrying the twist and the gripper (one channel carries both
     over the whole action) and of their Eq. 8 window ``action`` (None: no window kept, Eq. 8
     reported NaN); ``new_counts`` are the counts since the previous report, ``solver`` the
-    numeric solver's counts since start (None: not mode ``we_numeric``)."""
+    numeric solver's counts since start (None: not mode ``we_numeric``), ``robot_timeout_ns``
+    the robot input's timeout (None: its staleness is not judged), ``operator_present`` the last
+    ``hand_tracked`` (None: never told). The level (:func:`_status`) is OK while the filter runs,
+    waits, holds after the dead-man or is paused; WARN only on inputs refused or stale since the
+    last report, or a robot input stale while the operator commands; ERROR on frame refusals."""
     accepted = twist.acceptance(TWIST)
     if len(accepted):
         per_dof = tuple(float(x) for x in accepted.mean(axis=0))
@@ -258,19 +291,7 @@ def diagnostics_report(
         per_dof, per_dof_all = (math.nan,) * TWIST.dof, math.nan
     gripper_accepted = gripper.acceptance(GRIPPER)
     gripper_ratio = float(gripper_accepted.mean()) if len(gripper_accepted) else math.nan
-    level, message = 0, "filtering"
-    if new_counts["frame_refused"]:
-        level, message = 2, "twist inputs refused: frame_id mismatch or empty"
-    elif twist.robot_stale and not twist.holding:
-        level, message = 1, "robot input stale or missing: publishing zero"
-    elif twist.holding and twist.human_time is not None:
-        level, message = 1, "dead-man: human input timed out, holding zero"
-    elif twist.human_time is None:
-        message = "waiting for human input"
-    if level < 1 and any(
-        new_counts[k] for k in ("dropped_nonfinite", "dropped_out_of_order", "filter_errors")
-    ):
-        level, message = 1, "inputs dropped (non-finite, out of order) or filter errors"
+    level, message = _status(twist, now_ns, new_counts, robot_timeout_ns, operator_present)
     return DiagnosticsReport(
         stamp_ns=now_ns,
         level=level,
@@ -283,9 +304,50 @@ def diagnostics_report(
         per_dof_acceptance_eq5_by_dof=per_dof,
         gripper_per_dof_acceptance_eq5=gripper_ratio,
         window_steps=len(twist.window),
-        holding_twist=twist.holding,
-        holding_gripper=gripper.holding,
+        holding_twist=holding(twist),
+        holding_gripper=holding(gripper),
         counters=dict(counters),
         new_counts=new_counts,
         solver=solver,
+        state_twist=twist.state.state.name,
+        state_gripper=gripper.state.state.name,
+        operator_present=operator_present,
     )
+
+
+_WARN_COUNTS = (
+    "dropped_nonfinite", "dropped_out_of_order", "dropped_future_stamp", "stale_human",
+    "stale_robot", "filter_errors",
+)  # fmt: skip
+_MESSAGES = {
+    State.IDLE: "waiting for human input",
+    State.FOLLOWING: "filtering",
+    State.STOPPING: "stopping ahead of the input deadline",
+    State.RESTING: "stopped ahead of the input deadline",
+    State.HALTING: "stopping: human input timed out or operator absent",
+    State.STOPPED: "stopped: no human input (dead-man), holding",
+    State.PAUSING: "pausing (~/pause)",
+    State.PAUSED: "paused (~/pause)",
+}
+
+
+def _status(
+    twist: Channel, now_ns: int, new_counts: dict[str, int], robot_timeout_ns: int | None,
+    operator_present: bool | None,
+) -> tuple[int, str]:  # fmt: skip
+    """The status level and message of the channel carrying the twist."""
+    if new_counts["frame_refused"]:
+        return 2, "twist inputs refused: frame_id mismatch or empty"
+    state = twist.state.state
+    commanding = state in (State.FOLLOWING, State.STOPPING, State.RESTING)
+    if (
+        commanding
+        and robot_timeout_ns is not None
+        and (twist.robot_time is None or now_ns - twist.robot_time >= robot_timeout_ns)
+    ):
+        return 1, "robot input stale or missing: publishing zero"
+    if any(new_counts[k] for k in _WARN_COUNTS):
+        return 1, "inputs dropped (non-finite, out of order, stale) or filter errors"
+    if operator_present is False and state in (State.HALTING, State.STOPPED, State.IDLE):
+        return 0, "operator absent (hand_tracked false): stopped"
+    return 0, _MESSAGES[state]

@@ -152,6 +152,32 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         read_only=True,
     ),
     ParameterSpec(
+        "max_output_gap_s",
+        "double",
+        0.05,
+        "Continuous output: from the first filtered twist until the final zero of a stop, the "
+        "node is never silent longer than this (s); the watchdog repeats the current command "
+        "(held, ramping or limited) with a fresh stamp. Half of MoveIt Servo's default "
+        "incoming_command_timeout (0.1 s). Inputs faster than this get one output each.",
+        (0.01, 1.0),
+    ),
+    ParameterSpec(
+        "start_paused",
+        "bool",
+        False,
+        "Start paused: no command moves the arm until the ~/pause service is called with false.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "output_reliable",
+        "bool",
+        True,
+        "QoS reliability of filtered_twist and filtered_gripper: true reliable (KEEP_LAST 10, "
+        "what MoveIt Servo's system-default subscription and twist_mux expect), false best "
+        "effort.",
+        read_only=True,
+    ),
+    ParameterSpec(
         "diagnostics_window",
         "integer",
         100,
@@ -205,6 +231,9 @@ class SessionConfig:
     frame_id: str = _SPECS["frame_id"].default
     output_stamp: str = _SPECS["output_stamp"].default
     human_input_stamped: bool = _SPECS["human_input_stamped"].default
+    max_output_gap_s: float = _SPECS["max_output_gap_s"].default
+    start_paused: bool = _SPECS["start_paused"].default
+    output_reliable: bool = _SPECS["output_reliable"].default
     diagnostics_window: int = _SPECS["diagnostics_window"].default
 
     def __post_init__(self) -> None:

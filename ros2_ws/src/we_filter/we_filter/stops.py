@@ -1,4 +1,4 @@
-"""Stopping a channel: its input deadline, the early stop ahead of it, and the stop ramp.
+"""The stop rules of a channel: its input deadline, and the early stop ahead of it.
 
 **Stops end at the input deadline.** While the watchdog ticks every :data:`WATCHDOG_PERIOD_S`, no
 non-zero command is sent at or after the channel's *input deadline*
@@ -17,7 +17,8 @@ then), a clock jump (it forgets the inputs, so there is no ``D``), and, after a 
 a human input already stale on arrival or a stale robot input (with the watchdog running, the
 ramp has already ended by the deadline they reveal).
 
-Every ramp (:func:`begin_stop`, :func:`ramp`) is a straight line in each part of the twist and has
+Every ramp (:func:`we_filter.stage.stop`, :func:`we_filter.stage.ramp`; its state in
+:mod:`we_filter.output_state`) is a straight line in each part of the twist and has
 a deadline, its start plus ``max(‖v‖ / max_linear_accel, ‖ω‖ / max_angular_accel) +
 WATCHDOG_PERIOD_S`` (for an early stop, within a period of ``D``): a call at or after it returns
 zero whatever the limiter says (a stalled watchdog). A part without a rate limit (the gripper),
@@ -34,7 +35,6 @@ import numpy as np
 import numpy.typing as npt
 
 from we_filter.channel import Channel
-from we_filter.output import SessionOutput
 from we_filter.parameters import SessionConfig
 from we_filter.stamped import NS_PER_S
 
@@ -42,13 +42,9 @@ __all__ = [
     "WATCHDOG_PERIOD_NS",
     "WATCHDOG_PERIOD_S",
     "Timeouts",
-    "begin_stop",
-    "cancel_stop",
-    "due_times",
     "early_stop_due",
     "early_stop_ns",
     "input_deadline",
-    "ramp",
     "timed_out",
 ]
 
@@ -115,69 +111,10 @@ def early_stop_due(
 
 
 def timed_out(channel: Channel, timeouts: Timeouts, now_ns: int) -> bool:
-    """The dead-man's condition: an active channel's human input is ``human_timeout_s`` old."""
+    """The dead-man's condition: the human input of a channel the dead-man watches
+    (FOLLOWING, STOPPING, RESTING) is ``human_timeout_s`` old."""
     return (
-        not channel.holding
+        channel.state.active
         and channel.human_time is not None
         and now_ns - channel.human_time >= timeouts.human_ns
     )
-
-
-def begin_stop(
-    channel: Channel, timeouts: Timeouts, now_ns: int, *, hold: bool, early: bool = False
-) -> None:
-    """Start (or continue) ramping ``channel`` to zero; ``hold``: hold once at zero; ``early``:
-    an early stop (for the input deadline, not committed) unless a committed one is in progress.
-    The ramp's deadline is its start + its length + one tick.
-
-    The channel's filter is reset: the command the arm ends up receiving is zero, and the
-    previous-step state the impact model uses must match it.
-    """
-    channel.filter.reset()
-    channel.catch_up = None
-    channel.hold_after_stop = channel.hold_after_stop or hold
-    if not early:
-        channel.early_for = None
-    if channel.stopping:
-        return
-    stop_ns = channel.stop_time_ns()
-    channel.stop_deadline = now_ns + (0 if stop_ns is None else stop_ns + WATCHDOG_PERIOD_NS)
-    if early:
-        channel.early_for = input_deadline(channel, timeouts)
-
-
-def cancel_stop(channel: Channel) -> None:
-    """No stop in progress any more (a filter step sent a command)."""
-    channel.stop_deadline = None
-    channel.hold_after_stop = False
-    channel.early_for = None
-
-
-def ramp(channel: Channel, now_ns: int, stamp_ns: int, frame: str) -> SessionOutput:
-    """The next command of ``channel``'s stop ramp; at zero the stop ends (and may hold)."""
-    command = channel.ramp_step(now_ns)
-    if not command.any():
-        channel.stop_deadline = None
-        if channel.hold_after_stop:
-            channel.holding = True
-            channel.hold_after_stop = False
-    return channel.output(stamp_ns, frame, command)
-
-
-def due_times(channel: Channel, timeouts: Timeouts) -> list[int]:
-    """The times at which the watchdog has something to do on ``channel``: the next step of a
-    stop ramp or of a catch-up, the latest start of an early stop of a moving twist, or the
-    dead-man deadline of an active channel."""
-    times = []
-    last = channel.sent_ns
-    if channel.stopping:
-        assert channel.stop_deadline is not None
-        step = channel.stop_deadline if last is None else last + WATCHDOG_PERIOD_NS
-        times.append(min(step, channel.stop_deadline))
-    elif not channel.holding and channel.human_time is not None:
-        times.append(channel.human_time + timeouts.human_ns)
-        if channel.catch_up is not None and last is not None:
-            times.append(last + WATCHDOG_PERIOD_NS)
-        if (begin := early_stop_ns(channel, timeouts)) is not None:
-            times.append(begin)
-    return times
