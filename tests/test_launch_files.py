@@ -115,15 +115,23 @@ def workspace_launch_nodes(workspace, path: Path):
 
 
 def _described_nodes(path: Path):
-    """The nodes of a launch file built from we_bringup.pipeline (None for any other): its
-    generate_launch_description() returns we_bringup.launching's pipeline_launch_description()
-    or node_launch_description("<node>")."""
-    from we_bringup.launching import node_entries, node_launch_entry
+    """The nodes of a launch file built from we_bringup.pipeline or we_bringup.real_arm (None for
+    any other): its generate_launch_description() returns we_bringup.launching's
+    pipeline_launch_description(), node_launch_description("<node>") or
+    real_arm_launch_description()."""
+    from we_bringup.launching import (
+        node_entries,
+        node_launch_entry,
+        real_arm_arguments,
+        real_arm_entries,
+    )
     from we_bringup.pipeline import NODE_LAUNCHES
 
     stem = path.name.removesuffix(".launch.py")
     if stem == "teleop_sim":
         entries = node_entries()
+    elif stem == "real_arm":
+        entries = real_arm_entries({name: default for name, default, *_ in real_arm_arguments()})
     elif stem in NODE_LAUNCHES:
         entries = (node_launch_entry(stem),)
     else:

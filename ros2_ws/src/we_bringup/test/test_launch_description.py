@@ -207,6 +207,8 @@ def _declared_arguments(path: Path) -> dict[str, tuple | None]:
     stem = path.name.removesuffix(".launch.py")
     if stem == "teleop_sim":
         return {a[0]: a[3] for a in launch_arguments()}
+    if stem == "real_arm":
+        return {a[0]: a[3] for a in launching.real_arm_arguments()}
     if stem in NODE_LAUNCHES:
         return {a[0]: a[3] for a in node_launch_arguments(stem)}
     return {
@@ -271,6 +273,8 @@ def test_each_launch_file_returns_the_description_built_for_it(path):
     call = statement.value
     if stem == "teleop_sim":
         assert (call.func.id, call.args) == ("pipeline_launch_description", [])
+    elif stem == "real_arm":
+        assert (call.func.id, call.args) == ("real_arm_launch_description", [])
     else:
         assert call.func.id == "node_launch_description"
         assert [a.value for a in call.args] == [stem]

@@ -50,6 +50,9 @@ __all__ = [
     "node_launch_entry",
     "parameter_layers",
     "pipeline_launch_description",
+    "real_arm_arguments",
+    "real_arm_entries",
+    "real_arm_launch_description",
 ]
 
 SHARE_PACKAGE = "we_bringup"  # whose share directory holds config/<node>.yaml
@@ -203,9 +206,11 @@ def _given_then(names: tuple[str, ...], build) -> tuple:
     )
 
 
-def _node(context, given, package, executable, name, namespace, files, overrides, remaps):
-    """One ``launch_ros`` Node: the defaults of the arguments not given, its files, then the
-    fixed overrides and the given arguments (:func:`parameter_layers`)."""
+def _node(
+    context, given, package, executable, name, namespace, files, overrides, remaps, base_files=()
+):
+    """One ``launch_ros`` Node: its ``base_files``, the defaults of the arguments not given, its
+    ``files``, then the fixed overrides and the given arguments (:func:`parameter_layers`)."""
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
 
@@ -225,7 +230,7 @@ def _node(context, given, package, executable, name, namespace, files, overrides
         name=name,
         namespace=namespace,
         output="screen",
-        parameters=[*layer(low), *files, *layer(high)],
+        parameters=[*base_files, *layer(low), *files, *layer(high)],
         remappings=[(topic, target(t)) for topic, t in remaps],
     )
 
@@ -237,19 +242,7 @@ def pipeline_launch_description(pipeline: Pipeline = PIPELINE):
     arguments = launch_arguments(pipeline)
 
     def nodes(context, given):
-        return [
-            _node(
-                context,
-                given,
-                package,
-                executable,
-                name,
-                namespace,
-                [_share_file(f) for f in files],
-                *rest,
-            )
-            for package, executable, name, namespace, files, *rest in node_entries(pipeline)
-        ]
+        return [_node(context, given, *_resolved(entry)) for entry in node_entries(pipeline)]
 
     record, build = _given_then(tuple(a[0] for a in arguments), nodes)
     return LaunchDescription([record, *_declare(arguments), build])
@@ -272,4 +265,69 @@ def node_launch_description(label: str):
         ]
 
     record, build = _given_then(tuple(a[0] for a in arguments), node)
+    return LaunchDescription([record, *_declare(arguments), build])
+
+
+def real_arm_arguments() -> tuple[tuple, ...]:
+    """``(name, default, description, choices or None)`` of every argument of real_arm.launch.py
+    (:data:`we_bringup.real_arm.ARGUMENTS`)."""
+    from we_bringup import real_arm
+
+    return _plain(real_arm.ARGUMENTS)
+
+
+def real_arm_entries(values: Mapping[str, str]) -> tuple[tuple, ...]:
+    """Per node of real_arm.launch.py, with the launch arguments' ``values``: ``(package,
+    executable, name, namespace, files, overrides, remaps, base_files)``, as :func:`node_entries`
+    plus the files below the argument defaults; a file is ``(package, "config", file)`` in a
+    share directory or a path."""
+    from we_bringup import real_arm
+
+    return tuple(
+        (
+            node.package,
+            node.executable,
+            node.name,
+            values["namespace"],
+            real_arm.parameter_files(node, values),
+            tuple((b.parameter, b) for b in node.bindings),
+            tuple((r.topic, r) for r in node.remaps),
+            ((SHARE_PACKAGE, "config", node.base_file),),
+        )
+        for node in real_arm.NODES
+    )
+
+
+def _resolved(entry: tuple) -> tuple:
+    """An entry of :func:`node_entries` or :func:`real_arm_entries` with its files as launch
+    substitutions (share-directory files) or paths."""
+    package, executable, name, namespace, files, overrides, remaps, *base = entry
+
+    def resolve(group):
+        return [_share_file(f) if isinstance(f, tuple) else f for f in group]
+
+    return (
+        package,
+        executable,
+        name,
+        namespace,
+        resolve(files),
+        overrides,
+        remaps,
+        *(resolve(b) for b in base),
+    )
+
+
+def real_arm_launch_description():
+    """real_arm.launch.py: hand_tracker, robot_policy and we_filter for a real arm behind MoveIt
+    Servo (:mod:`we_bringup.real_arm`)."""
+    from launch import LaunchDescription
+
+    arguments = real_arm_arguments()
+
+    def nodes(context, given):
+        values = {name: context.launch_configurations[name] for name, *_ in arguments}
+        return [_node(context, given, *_resolved(entry)) for entry in real_arm_entries(values)]
+
+    record, build = _given_then(tuple(a[0] for a in arguments), nodes)
     return LaunchDescription([record, *_declare(arguments), build])
