@@ -10,7 +10,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip --disable-pip-version-check
 STAMP  := $(VENV)/.setup-complete
-PKGS   := we_common we_filter hand_tracker robot_policy sim_robot we_evaluation we_bringup
+PKGS   := we_common sim_operator we_filter hand_tracker robot_policy sim_robot we_evaluation we_bringup
 SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py ros2_ws/src/$(p)/setup.cfg)
 COLCON   := $(CURDIR)/$(VENV)/bin/colcon
 COLCON_Q := --event-handlers console_cohesion- status- summary+
@@ -98,7 +98,7 @@ sweep: setup
 figures: setup
 	$(VENV)/bin/we_figures --out out/figures
 # Needs the hand photographs in ../shared/data/hands (or WE_SHARED_DIR); rewrites the committed
-# ros2_ws/src/we_evaluation/we_evaluation/data/tracker_noise.json.
+# ros2_ws/src/sim_operator/sim_operator/data/tracker_noise.json (the operator model reads it).
 tracker-noise: setup
 	$(VENV)/bin/we_tracker_noise
 

@@ -97,13 +97,15 @@ PROJECT_DEPENDENCIES: dict[str, frozenset[str]] = {
     "we_common": frozenset(),
     "we_filter": NODE_PACKAGE_DEPENDENCIES,
     "hand_tracker": NODE_PACKAGE_DEPENDENCIES,
+    # The simulated operator: at the hand tracker's level of the data flow, a stand-in for it.
+    "sim_operator": NODE_PACKAGE_DEPENDENCIES,
     "robot_policy": NODE_PACKAGE_DEPENDENCIES,
     "sim_robot": NODE_PACKAGE_DEPENDENCIES,
     # The evaluation drives the sessions the nodes run (the hand tracker's for its noise).
-    "we_evaluation": frozenset(
+    "we_evaluation": frozenset({"sim_operator"}) | frozenset(
         {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
     ),
-    "we_bringup": frozenset(
+    "we_bringup": frozenset({"sim_operator"}) | frozenset(
         {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
     ),
 }

@@ -14,6 +14,8 @@
   <exec_depend>robot_policy</exec_depend>
   <exec_depend>sim_robot</exec_depend>
   <exec_depend>hand_tracker</exec_depend>
+  <!-- sim_operator: the simulated operator model (one implementation with the live node) -->
+  <exec_depend>sim_operator</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -11,20 +11,20 @@ Linear velocity is a vector: v_R = k_v M v_C. Angular velocity is a pseudovector
 mirroring map (det M = -1) it also flips: w_R = k_w det(M) M w_C; a mirrored map thus moves the
 robot like the mirror image of the hand.
 
-Dead band: each component shrinks towards zero by its dead band (soft threshold
-sign(x) max(|x| - d, 0)), so jitter below the band gives exactly zero and the command stays
-continuous above it. Limits: the linear and angular parts are then scaled down (direction kept)
-so that their norms do not exceed the maximum speeds.
+Dead band and limits, after the gains: ``we_common.twist_shaping`` (each component shrinks
+towards zero by its dead band, then the linear and angular norms are limited), the one shaping
+the simulated operator's tracker-noise profile applies too; the defaults are its defaults.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
+from we_common.twist_shaping import TwistShaping, dead_band
 
 from .errors import HandTrackerError
 from .ranges import NON_NEGATIVE, Bounds, check_ranges
@@ -54,14 +54,7 @@ def parse_axis_map(spec: str) -> npt.NDArray[np.float64]:
     return matrix
 
 
-def dead_band(x: npt.NDArray[np.float64], width: float) -> npt.NDArray[np.float64]:
-    """Soft threshold: components within `width` of zero become 0, the rest move `width` closer."""
-    return np.sign(x) * np.maximum(np.abs(x) - width, 0.0)
-
-
-def _limit_norm(x: npt.NDArray[np.float64], max_norm: float) -> npt.NDArray[np.float64]:
-    norm = float(np.linalg.norm(x))
-    return x * (max_norm / norm) if norm > max_norm else x
+_SHAPING = TwistShaping()
 
 
 @dataclass(frozen=True)
@@ -79,12 +72,12 @@ class TwistMapping:
     linear_gain: float = 1.0
     angular_gain: float = 1.0
     gripper_gain: float = 0.08
-    dead_band_linear: float = 0.01
-    dead_band_angular: float = 0.05
-    dead_band_gripper: float = 0.005
-    max_linear_speed: float = 0.25
-    max_angular_speed: float = 1.0
-    max_gripper_speed: float = 0.1
+    dead_band_linear: float = _SHAPING.dead_band_linear
+    dead_band_angular: float = _SHAPING.dead_band_angular
+    dead_band_gripper: float = _SHAPING.dead_band_gripper
+    max_linear_speed: float = _SHAPING.max_linear_speed
+    max_angular_speed: float = _SHAPING.max_angular_speed
+    max_gripper_speed: float = _SHAPING.max_gripper_speed
 
     RANGES: ClassVar[Mapping[str, Bounds]] = {
         name: NON_NEGATIVE
@@ -104,6 +97,13 @@ class TwistMapping:
     def __post_init__(self) -> None:
         check_ranges(self, self.RANGES)
         object.__setattr__(self, "_matrix", parse_axis_map(self.axis_map))
+        shaping = TwistShaping(**{f.name: getattr(self, f.name) for f in fields(TwistShaping)})
+        object.__setattr__(self, "_shaping", shaping)
+
+    @property
+    def shaping(self) -> TwistShaping:
+        """The dead bands and limits applied after the gains."""
+        return self._shaping  # type: ignore[attr-defined]
 
     @property
     def matrix(self) -> npt.NDArray[np.float64]:
@@ -115,11 +115,8 @@ class TwistMapping:
         M = self._matrix  # type: ignore[attr-defined]
         v_r = self.linear_gain * (M @ np.asarray(v_cam, dtype=np.float64))
         w_r = self.angular_gain * np.linalg.det(M) * (M @ np.asarray(w_cam, dtype=np.float64))
-        v_r = _limit_norm(dead_band(v_r, self.dead_band_linear), self.max_linear_speed)
-        w_r = _limit_norm(dead_band(w_r, self.dead_band_angular), self.max_angular_speed)
-        return np.concatenate([v_r, w_r])
+        return self.shaping.twist(v_r, w_r)
 
     def gripper_velocity(self, aperture_rate: float) -> float:
         """Gripper opening velocity (m/s, positive opens) from d(aperture)/dt (1/s)."""
-        g = dead_band(np.array([self.gripper_gain * aperture_rate]), self.dead_band_gripper)[0]
-        return float(np.clip(g, -self.max_gripper_speed, self.max_gripper_speed))
+        return self.shaping.gripper(self.gripper_gain * aperture_rate)

@@ -1,8 +1,9 @@
 """Frozen configuration of the pick-and-place planner (base frame ``panda_link0``).
 
 Positions in metres, quaternions (x, y, z, w) as in ROS, speeds in m/s and rad/s, gains in 1/s,
-times in seconds. The defaults match the sim_robot scene: the utensil's grasp point in the holder
-and the release point above the bin, with the gripper pointing down. :data:`RANGES` holds the
+times in seconds. The defaults are the scene's (``we_common.scene_layout``, which sim_robot builds):
+the utensil's grasp point in the holder and the release point above the bin, with the gripper
+pointing down (``GRIPPER_DOWN_XYZW`` is re-exported from there). :data:`RANGES` holds the
 closed range of each tunable setting: the config refuses a value outside it and the node declares
 it as the parameter's range (``robot_policy.parameters``).
 """
@@ -19,12 +20,11 @@ import numpy as np
 import numpy.typing as npt
 from we_common.checks import finite_number, finite_vector
 from we_common.geometry import vector_norm
+from we_common.scene_layout import GRIPPER_DOWN_XYZW, PICK_POSITION, PLACE_POSITION
 
 from robot_policy.errors import PolicyError
 
 __all__ = ["GRIPPER_DOWN_XYZW", "RANGES", "PlannerConfig", "as_unit_quaternion"]
-
-GRIPPER_DOWN_XYZW = (1.0, 0.0, 0.0, 0.0)  # tool z along -z of the base: pi about x
 
 RANGES: Mapping[str, tuple[float, float] | tuple[int, int]] = MappingProxyType(
     {
@@ -95,9 +95,9 @@ class PlannerConfig:
     keeps goals above the table.
     """
 
-    pick_position: tuple[float, float, float] = (0.55, -0.15, 0.16)
+    pick_position: tuple[float, float, float] = PICK_POSITION
     pick_orientation: tuple[float, float, float, float] = GRIPPER_DOWN_XYZW
-    place_position: tuple[float, float, float] = (0.45, 0.30, 0.30)
+    place_position: tuple[float, float, float] = PLACE_POSITION
     place_orientation: tuple[float, float, float, float] = GRIPPER_DOWN_XYZW
     approach_height: float = 0.12
     lift_height: float = 0.20

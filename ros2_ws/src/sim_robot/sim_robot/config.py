@@ -11,12 +11,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from we_common import scene_layout
 from we_common.checks import finite_number, finite_vector, non_negative_number, positive_number
 from we_common.interfaces import BASE_FRAME
+from we_common.scene_layout import GRIPPER_DOWN_XYZW
 
 from sim_robot.errors import SimRobotError
 
-# BASE_FRAME is we_common.interfaces' (the same object), re-exported for existing callers.
+# BASE_FRAME is we_common.interfaces' and GRIPPER_DOWN_XYZW we_common.scene_layout's (the same
+# objects), re-exported for existing callers.
 __all__ = [
     "BASE_FRAME",
     "CAMERA_SIZE_RANGE",
@@ -50,24 +53,27 @@ def _vector(name: str, value: Any, size: int) -> tuple[float, ...]:
 class SceneLayout:
     """Where the holder, the utensil-like object and the bin stand on the table (base frame).
 
+    The defaults are the layout of ``we_common.scene_layout``, which the planner's goals and the
+    simulated operator share.
+
     The object is an upright box ``object_size`` (x, y, z extents) standing on the holder's floor;
     the holder is a square cup of inner width ``holder_inner_width`` and height ``holder_height``;
     the bin is pybullet_data's ``tray/traybox.urdf`` scaled by ``bin_scale`` (0.6 m at scale 1).
     """
 
-    holder_position: tuple[float, float] = (0.55, -0.15)
+    holder_position: tuple[float, float] = scene_layout.HOLDER_POSITION
     holder_inner_width: float = 0.04
     holder_wall: float = 0.008
     holder_height: float = 0.07
-    holder_floor: float = 0.01
-    object_size: tuple[float, float, float] = (0.02, 0.02, 0.18)
+    holder_floor: float = scene_layout.HOLDER_FLOOR
+    object_size: tuple[float, float, float] = scene_layout.OBJECT_SIZE
     object_mass: float = 0.08
     object_friction: float = 1.0
     object_yaw_jitter: float = 0.3
-    bin_position: tuple[float, float] = (0.45, 0.30)
+    bin_position: tuple[float, float] = scene_layout.BIN_POSITION
     bin_scale: float = 0.5
-    grasp_depth: float = 0.03
-    release_height: float = 0.30
+    grasp_depth: float = scene_layout.GRASP_DEPTH
+    release_height: float = scene_layout.RELEASE_HEIGHT
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -130,11 +136,6 @@ class SceneLayout:
     def bin_rim_height(self) -> float:
         """Height (m) of the bin's rim above the table (the traybox walls: 0.134 m at scale 1)."""
         return 0.134 * self.bin_scale
-
-
-# Gripper pointing straight down (tool z along -z of the base), fingers opening along base y:
-# a rotation of pi about x, quaternion (x, y, z, w).
-GRIPPER_DOWN_XYZW = (1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

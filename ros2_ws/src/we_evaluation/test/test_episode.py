@@ -11,6 +11,7 @@ from robot_policy.config import PlannerConfig
 from robot_policy.planner import Phase, PlannerOutput
 from robot_policy.session import PolicySession, Verdict
 from scipy.spatial.transform import Rotation
+from sim_operator.profiles import PROFILES
 from sim_robot.config import SceneLayout
 from sim_robot.session import SessionConfig as ArmSessionConfig
 from sim_robot.session import SimSession
@@ -33,7 +34,6 @@ from we_evaluation.metrics import (
     per_dof_acceptance,
     zero_fallback_slack,
 )
-from we_evaluation.operator import PROFILES
 from we_filter.limiter import MAX_STEP_S
 from we_filter.parameters import SessionConfig
 from we_filter.session import FilterSession

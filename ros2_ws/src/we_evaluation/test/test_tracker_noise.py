@@ -1,20 +1,23 @@
-"""The steady-hand jitter measurement: the committed result, its loader, a short real run."""
+"""The steady-hand jitter measurement: a short real run, its settings, and the committed result
+against the tracker's current parameters (the loader's tests are sim_operator's)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hand_tracker.parameters import settings_from_parameters
+from sim_operator.jitter import TrackerJitter
 from we_common.testing import shared_data_dir
+from we_common.twist_shaping import TwistShaping
 from we_evaluation.errors import EvaluationError
 from we_evaluation.tracker_noise import (
     AXES,
     CONDITIONS,
-    DATA_PATH,
-    JitterStats,
     TrackerNoise,
     load_tracker_noise,
     main,
@@ -50,79 +53,15 @@ def short_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_committed_measurement_is_finite_and_non_negative_on_all_seven_axes() -> None:
-    noise = load_tracker_noise()
-    for where, stats in _signals(noise):
-        for stat in ("std", "rms", "step_std", "step_rms", "zero_share"):
-            values = getattr(stats, stat)
-            assert len(values) == len(AXES), f"{where}.{stat}"
-            assert all(math.isfinite(v) and v >= 0.0 for v in values), f"{where}.{stat}: {values}"
+def test_the_jitter_was_measured_on_the_trackers_current_mapping() -> None:
+    recorded = load_tracker_noise().provenance["tracker_parameters"]["mapping"]
+    assert recorded == dataclasses.asdict(settings_from_parameters({}).mapping)
 
 
-def test_committed_measurement_pools_several_photographs_with_sensor_noise() -> None:
-    noise = load_tracker_noise()
-    assert noise.sensor_noise.photos >= 3
-    assert noise.sensor_noise.image_noise_dn > 0.0
-    assert noise.identical_frames.image_noise_dn == 0.0
-    assert noise.rate_hz == 30.0
-    assert noise.provenance["photos_kept"] == noise.sensor_noise.photos
-
-
-def test_committed_measurement_has_raw_jitter_on_every_axis() -> None:
-    raw = load_tracker_noise().sensor_noise.raw
-    assert all(std > 0.0 for std in raw.std)
-
-
-def test_committed_measurement_records_its_command_and_versions() -> None:
-    provenance = load_tracker_noise().provenance
-    assert provenance["command"].startswith("python -m we_evaluation.tracker_noise")
-    assert provenance["versions"]["mediapipe"] == "0.10.21"
-
-
-def test_committed_file_is_the_one_in_the_package_data() -> None:
-    assert load_tracker_noise(DATA_PATH) == load_tracker_noise()
-
-
-@pytest.mark.parametrize(
-    ("edit", "match"),
-    [
-        (lambda d: d["conditions"]["sensor_noise"]["raw"].pop("wz"), r"sensor_noise\.raw\.wz"),
-        (
-            lambda d: d["conditions"]["identical_frames"]["published"]["vx"].update(std=-1.0),
-            r"identical_frames\.published\.vx = -1\.0",
-        ),
-        (lambda d: d["conditions"]["sensor_noise"]["raw"]["gripper"].update(rms=math.nan), "nan"),
-        (lambda d: d.update(schema=99), "schema 1, got 99"),
-        (lambda d: d.pop("provenance"), "provenance missing"),
-    ],
-    ids=["missing axis", "negative std", "nan rms", "other schema", "no provenance"],
-)
-def test_loader_names_the_bad_value(tmp_path: Path, edit, match: str) -> None:
-    document = json.loads(DATA_PATH.read_text(encoding="utf-8"))
-    edit(document)
-    path = tmp_path / "bad.json"
-    path.write_text(json.dumps(document), encoding="utf-8")
-    with pytest.raises(EvaluationError, match=match):
-        load_tracker_noise(path)
-
-
-def test_lag1_correlation_follows_from_the_std_and_the_step_std() -> None:
-    ones = (1.0,) * len(AXES)
-    stats = JitterStats(
-        std=(1.0, 1.0, 2.0, 1.0, 1.0, 1.0, 0.0),
-        rms=ones,
-        step_std=(0.0, 2.0**0.5, 2.0, 2.0, 1.0, 1.0, 1.0),
-        step_rms=ones,
-        zero_share=ones,
-    )
-    rho = stats.lag1_correlation()
-    assert rho[:6] == pytest.approx((1.0, 0.0, 0.5, -1.0, 0.5, 0.5))
-    assert math.isnan(rho[6])
-
-
-def test_loader_names_a_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(EvaluationError, match="cannot read the tracker noise file"):
-        load_tracker_noise(tmp_path / "absent.json")
+def test_the_operator_publishes_through_the_tracker_nodes_default_shaping() -> None:
+    # sim_operator's TrackerJitter shapes with TwistShaping() (it cannot import hand_tracker)
+    assert settings_from_parameters({}).mapping.shaping == TwistShaping()
+    assert TrackerJitter(load_tracker_noise(), np.random.default_rng(0)).shaping == TwistShaping()
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,8 @@ Run it with the ``we_eval`` console script (:mod:`we_evaluation.cli`) or::
         write_report(result, "out/eval")
 """
 
+from sim_operator import PROFILES, OperatorProfile, SimulatedOperator
+
 from we_evaluation.episode import (
     EPISODE_MODES,
     EpisodeResult,
@@ -18,7 +20,6 @@ from we_evaluation.episode import (
 )
 from we_evaluation.errors import EvaluationError
 from we_evaluation.experiment import ExperimentConfig, ExperimentResult, run_experiment
-from we_evaluation.operator import PROFILES, OperatorProfile, SimulatedOperator
 from we_evaluation.recorded_operator import RecordedOperator
 from we_evaluation.report import write_report
 

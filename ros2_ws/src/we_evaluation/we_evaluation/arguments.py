@@ -17,9 +17,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
+from sim_operator.profiles import DEFAULT_PROFILES, PROFILES
+
 from we_evaluation.episode import EPISODE_MODES, EpisodeResult, EpisodeSettings
 from we_evaluation.errors import EvaluationError
-from we_evaluation.operator import DEFAULT_PROFILES, PROFILES
 from we_evaluation.progress import ProgressBar
 
 T = TypeVar("T")

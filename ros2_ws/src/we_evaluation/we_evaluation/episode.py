@@ -14,7 +14,7 @@ order:
 2. the planner (:class:`robot_policy.session.PolicySession`) is handed the tool pose
    (``on_pose``, frame ``panda_link0``) and the finger opening (``on_opening``), both received at
    ``now``, and asked for ``u_R`` (``tick(now)``), with its ±2 cm goals;
-3. the operator (:class:`~we_evaluation.operator.SimulatedOperator`, or a recording) gives
+3. the operator (:class:`~sim_operator.operator.SimulatedOperator`, or a recording) gives
    ``u_H`` from what it sees;
 4. the filter (:class:`we_filter.session.FilterSession`) turns ``u_H`` and ``u_R``, both stamped
    ``now`` in ``panda_link0``, into ``u_con`` in one call (``on_action``; mode ``mig`` with the
@@ -53,7 +53,11 @@ from robot_policy.config import PlannerConfig
 from robot_policy.errors import PolicyError
 from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.session import PolicySession
-from sim_robot.config import SceneLayout, SimConfig
+from sim_operator.errors import SimOperatorError
+from sim_operator.operator import OperatorObservation, SimulatedOperator
+from sim_operator.profiles import profile_by_name
+from sim_operator.task import OperatorTask, scene_task
+from sim_robot.config import SimConfig
 from sim_robot.errors import SimRobotError
 from sim_robot.monitor import TaskStatus
 from sim_robot.observation import Observation
@@ -72,12 +76,6 @@ from we_filter.stamped import StampedAction
 
 from we_evaluation.errors import EvaluationError
 from we_evaluation.metrics import action_acceptance, mean_cosine_distance, per_dof_acceptance
-from we_evaluation.operator import (
-    OperatorObservation,
-    OperatorTask,
-    SimulatedOperator,
-    profile_by_name,
-)
 from we_evaluation.tempering import burst_tempering
 
 __all__ = [
@@ -140,7 +138,7 @@ class EpisodeSettings:
             Table I is the paper's filter, which has none. Mode ``autonomy`` has no filter and
             is never limited.
         adaptive: The simulated operator adapts to the robot after sustained rejection, seen
-            as the arm not following (:mod:`we_evaluation.operator`). Off by default: Table I
+            as the arm not following (:mod:`sim_operator.operator`). Off by default: Table I
             without it is the operator that never adapts.
         m_r: Robot mass ``m_R`` (kg) of the impact model; ``None``: the filter node's default.
         m_h: Human mass ``m_H`` (kg) of the impact model; ``None``: the node's default.
@@ -735,22 +733,11 @@ def _operator_view(obs: Observation) -> OperatorObservation:
     )
 
 
-def operator_task(first: Observation, planner: PlannerConfig) -> OperatorTask:
-    """The true task geometry for the simulated operator, from the scene at the start.
-
-    The grasp point is the scene's (``SceneLayout.pick_position``) relative to the object's
-    true position; the release point is the scene's ``place_position`` relative to the bin's.
-    Approach and lift heights are a person's, not the planner's waypoints: 10 cm above the grasp,
-    lift by 20 cm (clear of the 7 cm holder), then straight over the bin.
-    """
-    layout = SceneLayout()
-    return OperatorTask(
-        grasp_offset=np.asarray(layout.pick_position) - first.object_position,
-        approach_height=0.10,
-        lift_height=0.20,
-        place_offset=np.asarray(layout.place_position) - first.bin_position,
-        grasp_quaternion=np.asarray(planner.pick_orientation),
-    )
+def operator_task(first: Observation) -> OperatorTask:
+    """The true task geometry for the simulated operator, from the scene at the start: the
+    live node's (:func:`sim_operator.task.scene_task`, the layout of ``we_common.scene_layout``
+    seen from the object's and the bin's true positions)."""
+    return scene_task(first.object_position, first.bin_position)
 
 
 def make_operator(
@@ -761,13 +748,16 @@ def make_operator(
         from we_evaluation.recorded_operator import RecordedOperator
 
         return RecordedOperator.from_bag(settings.operator_bag)
-    return SimulatedOperator(
-        profile_by_name(spec.profile),
-        operator_task(first, PlannerConfig()),
-        rng,
-        settings.control_period,
-        adaptive=settings.adaptive,
-    )
+    try:
+        return SimulatedOperator(
+            profile_by_name(spec.profile),
+            operator_task(first),
+            rng,
+            settings.control_period,
+            adaptive=settings.adaptive,
+        )
+    except SimOperatorError as err:
+        raise EvaluationError(f"the simulated operator refused the episode: {err}") from err
 
 
 class _Recorder:

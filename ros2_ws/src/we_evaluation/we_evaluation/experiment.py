@@ -19,6 +19,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 
+from sim_operator.profiles import DEFAULT_PROFILES, PROFILES
+
 from we_evaluation.episode import (
     EPISODE_MODES,
     EpisodeResult,
@@ -30,7 +32,6 @@ from we_evaluation.episode import (
 )
 from we_evaluation.errors import EvaluationError
 from we_evaluation.executors import Executor, make_executor
-from we_evaluation.operator import DEFAULT_PROFILES, PROFILES
 
 __all__ = [
     "ExperimentConfig",

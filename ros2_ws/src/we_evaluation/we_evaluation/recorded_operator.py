@@ -1,6 +1,6 @@
 """The operator's input from a recording, e.g. the hand tracker's ``human_twist``/``human_gripper``.
 
-A drop-in for :class:`~we_evaluation.operator.SimulatedOperator` in an episode: ``act``
+A drop-in for :class:`~sim_operator.operator.SimulatedOperator` in an episode: ``act``
 returns the recorded action in force at the episode's time (zero-order hold, as the filter node
 holds the latest message). The recording is open loop: it does not react to the arm, so it fits
 recordings made against the same scene (for example a person teleoperating the ``sim_robot``
@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from sim_operator.operator import OperatorObservation
 from sim_robot.config import BASE_FRAME
 from we_filter.bag_io import FLOAT64, TWIST, TWIST_STAMPED, bag_topics, read_bag
 from we_filter.errors import WEFilterError
 from we_filter.stamped import NS_PER_S, stamp_to_ns
 
 from we_evaluation.errors import EvaluationError
-from we_evaluation.operator import OperatorObservation
 
 __all__ = ["RecordedOperator"]
 

@@ -76,6 +76,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from sim_operator.profiles import DEFAULT_PROFILES
 
 from we_evaluation.arguments import (
     add_filter_arguments,
@@ -105,7 +106,6 @@ from we_evaluation.experiment import (
     run_specs,
 )
 from we_evaluation.metrics import completion_time, metric_summary, success_rate
-from we_evaluation.operator import DEFAULT_PROFILES
 from we_evaluation.plots import save_png
 
 __all__ = [

@@ -1,6 +1,6 @@
 """Burst tempering: how much of the operator's over-fast bursts the filter kept off the arm.
 
-The simulated operator has over-fast bursts (:class:`~we_evaluation.operator.OperatorProfile`
+The simulated operator has over-fast bursts (:class:`~sim_operator.profiles.OperatorProfile`
 ``overspeed_*``: for ``overspeed_duration`` s its gains and speed limits are multiplied by
 ``overspeed_factor``). Over the steps ``k ∈ B`` of an episode at which a burst is on, with the
 linear parts ``v_H,k`` of the operator's action ``u_H`` and ``v_con,k`` of the command ``u_con``

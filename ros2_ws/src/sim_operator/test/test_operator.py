@@ -7,21 +7,13 @@ import math
 
 import numpy as np
 import pytest
-from hand_tracker.mapping import dead_band
-from hand_tracker.parameters import settings_from_parameters
-from we_evaluation.errors import EvaluationError
-from we_evaluation.operator import (
-    DEFAULT_PROFILES,
-    PROFILES,
-    OperatorObservation,
-    OperatorPhase,
-    OperatorProfile,
-    OperatorTask,
-    SimulatedOperator,
-    TrackerJitter,
-    profile_by_name,
-)
-from we_evaluation.tracker_noise import AXES, JitterStats, load_tracker_noise
+from sim_operator.errors import SimOperatorError
+from sim_operator.jitter import TrackerJitter
+from sim_operator.operator import OperatorObservation, OperatorPhase, SimulatedOperator
+from sim_operator.profiles import DEFAULT_PROFILES, PROFILES, OperatorProfile, profile_by_name
+from sim_operator.task import OperatorTask
+from sim_operator.tracker_noise import AXES, JitterStats, load_tracker_noise
+from we_common.twist_shaping import TwistShaping, dead_band
 
 DT = 1.0 / 20.0
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down, [x, y, z, w]
@@ -193,14 +185,14 @@ def test_observations_must_advance_in_time():
     op = SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), DT)
     hand = PointHand()
     op.act(hand.observe())
-    with pytest.raises(EvaluationError, match="is not after"):
+    with pytest.raises(SimOperatorError, match="is not after"):
         op.act(hand.observe())
 
 
 def test_a_non_finite_observation_is_refused_with_its_time():
     op = SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), DT)
     seen = dataclasses.replace(PointHand().observe(), ee_position=np.array([0.4, np.nan, 0.3]))
-    with pytest.raises(EvaluationError, match=r"observation at t=0\.0 s has a non-finite value"):
+    with pytest.raises(SimOperatorError, match=r"observation at t=0\.0 s has a non-finite value"):
         op.act(seen)
 
 
@@ -214,22 +206,22 @@ def test_a_non_finite_observation_is_refused_with_its_time():
     ],
 )
 def test_bad_profile_values_are_refused_by_name(field, value, message):
-    with pytest.raises(EvaluationError, match=message):
+    with pytest.raises(SimOperatorError, match=message):
         dataclasses.replace(PROFILES["careful"], **{field: value})
 
 
 def test_unknown_profile_name_lists_the_choices():
-    with pytest.raises(EvaluationError, match="careful"):
+    with pytest.raises(SimOperatorError, match="careful"):
         profile_by_name("sloppy")
 
 
 def test_task_refuses_a_wrongly_shaped_offset():
-    with pytest.raises(EvaluationError, match="grasp_offset"):
+    with pytest.raises(SimOperatorError, match="grasp_offset"):
         dataclasses.replace(_task(), grasp_offset=np.zeros(2))
 
 
 def test_control_period_must_be_positive():
-    with pytest.raises(EvaluationError, match="control_period"):
+    with pytest.raises(SimOperatorError, match="control_period"):
         SimulatedOperator(PROFILES["careful"], _task(), np.random.default_rng(0), 0.0)
 
 
@@ -279,7 +271,7 @@ def test_the_experiments_profiles_are_the_three_of_table_i():
 
 
 def test_profile_tracker_must_be_a_bool():
-    with pytest.raises(EvaluationError, match="tracker=1"):
+    with pytest.raises(SimOperatorError, match="tracker=1"):
         dataclasses.replace(PROFILES["careful"], tracker=1)
 
 
@@ -489,29 +481,32 @@ def test_tracker_jitter_refuses_a_lag1_correlation_of_one():
     noise = dataclasses.replace(
         measured, sensor_noise=dataclasses.replace(measured.sensor_noise, raw=flat)
     )
-    with pytest.raises(EvaluationError, match=r"lag-1 correlations \[1\.0"):
+    with pytest.raises(SimOperatorError, match=r"lag-1 correlations \[1\.0"):
         TrackerJitter(noise, np.random.default_rng(0))
 
 
 def test_tracker_jitter_publishes_through_the_trackers_dead_band_and_limits():
     jitter = TrackerJitter(load_tracker_noise(), np.random.default_rng(0))
-    mapping = settings_from_parameters({}).mapping
+    shaping = TwistShaping()
     u = np.array([0.004, -0.03, 0.0, 0.2, 0.0, -0.04, -0.04])
     expected = np.concatenate(
-        [dead_band(u[:3], mapping.dead_band_linear), dead_band(u[3:6], mapping.dead_band_angular),
-         dead_band(u[6:], mapping.dead_band_gripper)]
+        [dead_band(u[:3], shaping.dead_band_linear), dead_band(u[3:6], shaping.dead_band_angular),
+         dead_band(u[6:], shaping.dead_band_gripper)]
     )  # fmt: skip
     np.testing.assert_allclose(jitter.publish(u), expected)
     fast = jitter.publish(np.array([1.0, 0.0, 0.0, 0.0, 0.0, 5.0, 1.0]))
     np.testing.assert_allclose(
-        fast, [mapping.max_linear_speed, 0, 0, 0, 0, mapping.max_angular_speed,
-               mapping.max_gripper_speed]
+        fast, [shaping.max_linear_speed, 0, 0, 0, 0, shaping.max_angular_speed,
+               shaping.max_gripper_speed]
     )  # fmt: skip
 
 
-def test_the_jitter_was_measured_on_the_trackers_current_mapping():
-    recorded = load_tracker_noise().provenance["tracker_parameters"]["mapping"]
-    assert recorded == dataclasses.asdict(settings_from_parameters({}).mapping)
+def test_tracker_jitter_publishes_through_a_given_shaping():
+    jitter = TrackerJitter(
+        load_tracker_noise(), np.random.default_rng(0), TwistShaping(0.0, 0.0, 0.0, 0.1, 0.2, 0.01)
+    )
+    out = jitter.publish(np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.3, -0.5]))
+    np.testing.assert_allclose(out, [0.1, 0.0, 0.0, 0.0, 0.0, 0.2, -0.01])
 
 
 def test_a_still_tracker_noise_operator_publishes_the_jitter_through_the_dead_band():

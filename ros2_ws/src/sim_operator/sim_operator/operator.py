@@ -1,4 +1,4 @@
-"""Simulated human operators for the closed-loop evaluation.
+"""Simulated human operators: the one model of the closed-loop evaluation and of the live node.
 
 There is no human study here, so the operator is a model. It stands in for a person who watches the
 robot camera and moves their hand in front of the hand tracker; what the model produces is what the
@@ -42,7 +42,7 @@ fixed before the first run and must not be tuned to produce a chosen outcome.
 tremor stands in for hand tremor and tracking jitter together, with an assumed size and an
 Ornstein-Uhlenbeck correlation (lag-1 +0.66 at 30 Hz). ``tracker_noise`` is instead a steady hand
 (no tremor) seen through our hand tracker: the jitter the tracker measures on a steady hand
-(``data/tracker_noise.json``, :mod:`we_evaluation.tracker_noise`) is added to the operator's
+(``data/tracker_noise.json``, :mod:`sim_operator.tracker_noise`) is added to the operator's
 command, and the sum goes through the tracker's dead band and limits, as the hand tracker would
 publish it (:class:`TrackerJitter` has the model and why).
 
@@ -98,34 +98,23 @@ pure function of its seed.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import deque
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from hand_tracker.errors import HandTrackerError
-from hand_tracker.mapping import TwistMapping
-from hand_tracker.parameters import settings_from_parameters
 from scipy.spatial.transform import Rotation
 from we_common.geometry import clamp_norm, orientation_error, vector_norm
 
-from we_evaluation.errors import EvaluationError
-from we_evaluation.tracker_noise import TrackerNoise, load_tracker_noise
+from sim_operator.errors import SimOperatorError
+from sim_operator.jitter import TrackerJitter
+from sim_operator.profiles import OperatorProfile
+from sim_operator.task import OperatorTask
+from sim_operator.tracker_noise import TrackerNoise, load_tracker_noise
 
-__all__ = [
-    "DEFAULT_PROFILES",
-    "PROFILES",
-    "OperatorObservation",
-    "OperatorPhase",
-    "OperatorProfile",
-    "OperatorTask",
-    "SimulatedOperator",
-    "TrackerJitter",
-    "profile_by_name",
-]
+__all__ = ["OperatorObservation", "OperatorPhase", "SimulatedOperator"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -140,258 +129,6 @@ _STALL_ASKED = 0.01
 #: (module docstring, "Why these values").
 _FOLLOW_SHARE = 0.5
 _TRIAL_DIRECTIONS = 3
-
-
-@dataclass(frozen=True)
-class OperatorProfile:
-    """Parameters of one simulated operator (SI units: s, m, m/s, rad, rad/s).
-
-    Attributes:
-        name: Profile name, used in reports.
-        reaction_delay: τ (s): the operator acts on the arm pose observed τ ago.
-        gain: Proportional gain K (1/s) from position error (m) to linear velocity (m/s).
-        max_speed: Linear speed limit (m/s) in normal motion.
-        angular_gain: Gain (1/s) from orientation error (rad, rotation vector) to rad/s.
-        max_angular_speed: Angular speed limit (rad/s) in normal motion.
-        gripper_speed: Finger opening/closing speed (m/s).
-        tremor: Standard deviation (m/s) of the tremor velocity per linear axis; the angular axes
-            get ``tremor / 0.1 m`` rad/s (the same fingertip motion at a 10 cm lever).
-        tremor_tau: Correlation time (s) of the tremor noise.
-        position_tolerance: Distance (m) at which the operator considers a sub-goal reached.
-        backout_radius: Distance (m) from a goal within which back-outs may start.
-        backout_rate: Rate (1/s) of the Poisson process that starts back-outs.
-        backout_duration: Length (s) of one back-out.
-        backout_speed: Speed (m/s) of a back-out, away from the goal.
-        stall_patience: Time (s) the operator waits for a stalled arm before trying another
-            motion (0: never).
-        overspeed_rate: Rate (1/s) of over-fast bursts.
-        overspeed_factor: Multiplier on gains and speed limits during a burst.
-        overspeed_duration: Length (s) of one burst.
-        grasp_yaw_offset: Preferred grasp yaw minus the planner's (rad, about base z).
-        tracker: The command goes through the hand tracker: its measured jitter is added, then
-            its dead band and limits apply (:class:`TrackerJitter`).
-    """
-
-    name: str
-    reaction_delay: float = 0.3
-    gain: float = 1.5
-    max_speed: float = 0.10
-    angular_gain: float = 1.5
-    max_angular_speed: float = 0.6
-    gripper_speed: float = 0.04
-    tremor: float = 0.004
-    tremor_tau: float = 0.08
-    position_tolerance: float = 0.008
-    backout_radius: float = 0.05
-    backout_rate: float = 0.3
-    backout_duration: float = 0.4
-    backout_speed: float = 0.03
-    stall_patience: float = 1.5
-    overspeed_rate: float = 0.02
-    overspeed_factor: float = 2.0
-    overspeed_duration: float = 0.4
-    grasp_yaw_offset: float = 0.0
-    tracker: bool = False
-
-    def __post_init__(self) -> None:
-        if not self.name:
-            raise EvaluationError("operator profile name must not be empty")
-        if not isinstance(self.tracker, bool):
-            raise EvaluationError(f"operator profile tracker={self.tracker!r} must be a bool")
-        for f in fields(self):
-            if f.name in ("name", "tracker"):
-                continue
-            value = getattr(self, f.name)
-            if not isinstance(value, int | float) or not math.isfinite(value):
-                raise EvaluationError(
-                    f"operator profile {f.name}={value!r} must be a finite number"
-                )
-            if f.name != "grasp_yaw_offset" and value < 0.0:
-                raise EvaluationError(f"operator profile {f.name}={value!r} must be >= 0")
-        for positive in ("gain", "max_speed", "angular_gain", "max_angular_speed", "gripper_speed"):
-            if getattr(self, positive) <= 0.0:
-                raise EvaluationError(f"operator profile {positive} must be > 0")
-        if self.overspeed_factor < 1.0:
-            raise EvaluationError(
-                f"operator profile overspeed_factor={self.overspeed_factor!r} must be >= 1"
-            )
-        if self.tremor > 0.0 and self.tremor_tau <= 0.0:
-            raise EvaluationError("operator profile tremor_tau must be > 0 when tremor > 0")
-
-
-#: The operator profiles. ``careful``: slow, steady, hesitant near goals. ``aggressive``: hasty,
-#: high gain (so it overshoots under its delay), frequent over-fast bursts. ``grasp_disagreeing``:
-#: careful, but prefers a grasp yaw 0.6 rad (about 34 degrees) off the planner's.
-#: ``tracker_noise``: careful, with a steady hand (no tremor) seen through the hand tracker (its
-#: measured jitter, dead band and limits).
-PROFILES: dict[str, OperatorProfile] = {
-    "careful": OperatorProfile(name="careful"),
-    "aggressive": OperatorProfile(
-        name="aggressive",
-        reaction_delay=0.25,
-        gain=3.0,
-        max_speed=0.20,
-        angular_gain=3.0,
-        max_angular_speed=1.2,
-        gripper_speed=0.06,
-        tremor=0.008,
-        position_tolerance=0.012,
-        backout_rate=0.2,
-        backout_speed=0.05,
-        stall_patience=0.8,
-        overspeed_rate=0.3,
-        overspeed_factor=2.5,
-        overspeed_duration=0.5,
-    ),
-    "grasp_disagreeing": OperatorProfile(name="grasp_disagreeing", grasp_yaw_offset=0.6),
-    "tracker_noise": OperatorProfile(name="tracker_noise", tremor=0.0, tracker=True),
-}
-
-#: The profiles of the experiment (Table I), assigned to its episodes in turn.
-DEFAULT_PROFILES: tuple[str, ...] = ("careful", "aggressive", "grasp_disagreeing")
-
-
-def profile_by_name(name: str) -> OperatorProfile:
-    """The profile called ``name``; a :class:`EvaluationError` naming the choices otherwise."""
-    try:
-        return PROFILES[name]
-    except KeyError as err:
-        raise EvaluationError(
-            f"unknown operator profile {name!r}; choose from {sorted(PROFILES)}"
-        ) from err
-
-
-class TrackerJitter:
-    """The hand tracker between a steady hand and ``u_H``: measured jitter, dead band, limits.
-
-    **Jitter.** Per axis ``i`` of ``u_H = [vx, vy, vz, wx, wy, wz, g]`` (m/s, rad/s, m/s, base
-    frame), a first-order autoregressive (AR(1)) sequence over the tracker's frames ``k`` at its
-    frame rate ``f`` (``rate_hz`` of the measurement, 30 Hz)::
-
-        n_k = ρ_i n_{k-1} + σ_i sqrt(1 - ρ_i²) ε_k,    ε_k ~ N(0, 1) independent,
-
-    stationary from the first frame, with ``σ_i`` the measured raw standard deviation (before the
-    dead band, sensor-noise condition) and ``ρ_i = 1 - s_i² / (2 σ_i²)`` its lag-1 correlation
-    (:meth:`~we_evaluation.tracker_noise.JitterStats.lag1_correlation`, ``s_i`` the std of the
-    per-step change), all read from the measurement, none written here. So the jitter has the
-    measured std and the measured per-step change of every axis.
-
-    Why AR(1): the measurement gives two numbers per axis, std and lag-1 correlation, and AR(1)
-    is the one Gauss-Markov model that reproduces both for any ``ρ`` in (-1, 1); a model with more
-    parameters (ARMA) would be fitted to nothing. White pose noise differentiated fixes
-    ``ρ = -1/2`` and a first-order moving average cannot go below ``-1/2``, while the measured
-    ``ρ`` runs from -0.09 to -0.55 (wx). It is also the operator's Ornstein-Uhlenbeck tremor with
-    the sign of the correlation free. Not reproduced, as not measured: correlation beyond lag 1,
-    between axes, and the shape of the distribution (Gaussian here; the measurement pools eight
-    hands of different jitter, whose mixture has heavier tails, so the dead band lets less of the
-    Gaussian through than of the measured jitter).
-
-    **Sampling.** At a control tick at time ``t`` (s) the tracker has published frame
-    ``floor(t f)``; when ``m`` frames have passed since the last tick, the sequence advances in one
-    exact step (``ρ^m`` and ``sqrt(1 - ρ^{2m})``), and holds when none has: the jitter is the
-    tracker's at any control rate.
-
-    **Dead band and limits.** :meth:`publish` is the hand tracker's own
-    :class:`~hand_tracker.mapping.TwistMapping` at the node's defaults
-    (``settings_from_parameters({})``), with identity axes and unit gains: the operator's command
-    and the measured jitter are already robot-frame values after the gains, and the dead band and
-    limits apply there.
-    """
-
-    def __init__(
-        self,
-        noise: TrackerNoise,
-        rng: np.random.Generator,
-        mapping: TwistMapping | None = None,
-    ) -> None:
-        raw = noise.sensor_noise.raw
-        self.sigma = np.array(raw.std, dtype=np.float64)
-        rho = np.array(raw.lag1_correlation(), dtype=np.float64)
-        rho[self.sigma == 0.0] = 0.0  # an axis without jitter has no correlation
-        if not np.all(np.abs(rho) < 1.0):
-            raise EvaluationError(
-                f"tracker noise lag-1 correlations {rho.tolist()} must lie in (-1, 1)"
-            )
-        self.rho = rho
-        self.rate_hz = float(noise.rate_hz)
-        if not self.rate_hz > 0.0:
-            raise EvaluationError(f"tracker noise rate_hz={self.rate_hz!r} must be > 0")
-        if mapping is None:
-            mapping = settings_from_parameters({}).mapping
-        try:
-            self.mapping = dataclasses.replace(
-                mapping, axis_map="x,y,z", linear_gain=1.0, angular_gain=1.0, gripper_gain=1.0
-            )
-        except HandTrackerError as err:
-            raise EvaluationError(f"the hand tracker refused its mapping: {err}") from err
-        self._rng = rng
-        self._frame: int | None = None
-        self._value = np.zeros(len(self.sigma))
-
-    def jitter(self, t: float) -> FloatArray:
-        """The jitter (7,) of the tracker's newest frame at time ``t`` (s; not decreasing)."""
-        frame = math.floor(t * self.rate_hz + 1e-6)
-        if self._frame is None:
-            self._value = self.sigma * self._rng.standard_normal(len(self.sigma))
-        elif frame < self._frame:
-            raise EvaluationError(f"tracker jitter at t={t!r} s is before its last frame")
-        elif frame > self._frame:
-            a = self.rho ** (frame - self._frame)
-            noise = self._rng.standard_normal(len(self.sigma))
-            self._value = a * self._value + self.sigma * np.sqrt(1.0 - a * a) * noise
-        self._frame = frame
-        return self._value.copy()
-
-    def publish(self, u: npt.ArrayLike) -> FloatArray:
-        """``u`` (7,) as the tracker publishes it: its dead band, then its limits."""
-        u = np.asarray(u, dtype=np.float64)
-        twist = self.mapping.twist(u[:3], u[3:6])
-        return np.concatenate([twist, [self.mapping.gripper_velocity(float(u[6]))]])
-
-
-@dataclass(frozen=True)
-class OperatorTask:
-    """The true task geometry the operator steers by (base frame ``panda_link0``, m).
-
-    Attributes:
-        grasp_offset: End-effector grasp point minus object position (m).
-        approach_height: Height (m) above the grasp point of the pre-grasp waypoint.
-        lift_height: Height (m) above the grasp point to lift the object to.
-        place_offset: End-effector release point minus bin position (m).
-        grasp_quaternion: The planner's nominal grasp orientation, quaternion ``[x, y, z, w]``.
-        closed_opening: Finger opening (m) below which the operator considers the hand closed.
-        open_opening: Finger opening (m) above which the operator considers the hand open.
-        grasp_hold: Distance (m) between object and grasp point beyond which the object is seen
-            as not held.
-    """
-
-    grasp_offset: FloatArray
-    approach_height: float
-    lift_height: float
-    place_offset: FloatArray
-    grasp_quaternion: FloatArray
-    closed_opening: float = 0.03
-    open_opening: float = 0.07
-    grasp_hold: float = 0.05
-
-    def __post_init__(self) -> None:
-        for name, shape in (("grasp_offset", 3), ("place_offset", 3), ("grasp_quaternion", 4)):
-            arr = np.asarray(getattr(self, name), dtype=np.float64)
-            if arr.shape != (shape,) or not np.all(np.isfinite(arr)):
-                raise EvaluationError(f"operator task {name}={arr!r} must be {shape} finite values")
-            object.__setattr__(self, name, arr)
-        norm = vector_norm(self.grasp_quaternion)
-        if norm < 1e-9:
-            raise EvaluationError("operator task grasp_quaternion must not be zero")
-        object.__setattr__(self, "grasp_quaternion", self.grasp_quaternion / norm)
-        for name in ("approach_height", "lift_height", "grasp_hold"):
-            if not math.isfinite(getattr(self, name)) or getattr(self, name) <= 0.0:
-                raise EvaluationError(f"operator task {name}={getattr(self, name)!r} must be > 0")
-        if not 0.0 <= self.closed_opening < self.open_opening:
-            raise EvaluationError(
-                f"operator task needs 0 <= closed_opening ({self.closed_opening!r}) "
-                f"< open_opening ({self.open_opening!r})"
-            )
 
 
 @dataclass(frozen=True)
@@ -525,7 +262,7 @@ class SimulatedOperator:
         tracker_noise: TrackerNoise | None = None,
     ) -> None:
         if not math.isfinite(control_period) or control_period <= 0.0:
-            raise EvaluationError(f"control_period={control_period!r} s must be > 0")
+            raise SimOperatorError(f"control_period={control_period!r} s must be > 0")
         self.profile = profile
         self.task = task
         self.dt = float(control_period)
@@ -587,11 +324,13 @@ class SimulatedOperator:
         """The operator's action ``u_H`` (7,) for this tick (m/s, rad/s, gripper m/s)."""
         s = self._s
         if s.last_t is not None and not obs.t > s.last_t:
-            raise EvaluationError(f"operator observation t={obs.t!r} s is not after {s.last_t!r} s")
+            raise SimOperatorError(
+                f"operator observation t={obs.t!r} s is not after {s.last_t!r} s"
+            )
         seen_values = (obs.ee_position, obs.ee_quaternion, obs.gripper_opening,
                        obs.object_position, obs.bin_position)  # fmt: skip
         if not all(np.isfinite(value).all() for value in seen_values):
-            raise EvaluationError(f"operator observation at t={obs.t!r} s has a non-finite value")
+            raise SimOperatorError(f"operator observation at t={obs.t!r} s has a non-finite value")
         s.last_t = obs.t
         s.history.append(obs)
         while len(s.history) > self._delay_ticks + 1:
