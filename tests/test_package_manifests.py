@@ -102,13 +102,16 @@ PROJECT_DEPENDENCIES: dict[str, frozenset[str]] = {
     "robot_policy": NODE_PACKAGE_DEPENDENCIES,
     "sim_robot": NODE_PACKAGE_DEPENDENCIES,
     # The evaluation drives the sessions the nodes run (the hand tracker's for its noise).
-    "we_evaluation": frozenset({"sim_operator"}) | frozenset(
+    "we_evaluation": frozenset(
         {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
     ),
-    "we_bringup": frozenset({"sim_operator"}) | frozenset(
+    "we_bringup": frozenset(
         {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
     ),
 }
+# The simulated operator sits beside the hand tracker: the evaluation and the bringup may use it.
+for _top in ("we_evaluation", "we_bringup"):
+    PROJECT_DEPENDENCIES[_top] |= {"sim_operator"}
 # Declared on purpose although no import names them, each with the reason.
 DECLARED_WITHOUT_IMPORT = {
     "we_bringup": {
