@@ -4,6 +4,9 @@
 ``launch/<node>.launch.py`` is :func:`node_launch_description` of that node (one node alone, with
 the arguments of its :data:`~we_bringup.pipeline.NODE_LAUNCHES` entry plus ``namespace`` and
 ``params_file``). Parameter files are ``config/<node>.yaml`` in we_bringup's share directory.
+``launch/real_arm.launch.py`` is :func:`real_arm_launch_description` (:mod:`we_bringup.real_arm`:
+three nodes for a real arm behind MoveIt Servo, with a robot profile; its packaged files lie below
+the argument defaults, see :func:`real_arm_entries`).
 
 Precedence, lowest first (:func:`parameter_layers`): the defaults of the launch arguments that
 were not given, then the parameter file(s), then the fixed overrides and the arguments that were
@@ -18,10 +21,11 @@ merges entries of the same key across files and resolves the keys in the order t
 appear, still lets a later file and the given arguments (key ``/**``) win.
 
 :func:`launch_arguments`, :func:`node_entries`, :func:`node_launch_arguments`,
-:func:`node_launch_entry`, :func:`explicit_arguments`, :func:`parameter_layers` and
-:func:`layer_documents` are plain data and import no ``launch`` package, so tests compare them
-with the runner's command lines and the nodes' parameters; only the ``*_launch_description``
-functions import ``launch`` and ``launch_ros`` (a full ROS 2 install: the Docker image).
+:func:`node_launch_entry`, :func:`real_arm_arguments`, :func:`real_arm_entries`,
+:func:`explicit_arguments`, :func:`parameter_layers` and :func:`layer_documents` are plain data
+and import no ``launch`` package, so tests compare them with the runner's command lines and the
+nodes' parameters; only the ``*_launch_description`` functions import ``launch`` and
+``launch_ros`` (a full ROS 2 install: the Docker image).
 """
 
 from __future__ import annotations
