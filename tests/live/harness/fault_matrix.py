@@ -46,7 +46,7 @@ Each case writes what the probe saw to ``streams.json`` in its work directory.
 stamp with) when it injected the fault (for a sim-time jump: the new ``/clock`` value). *Time to
 stop*: from the onset to the stamp of the first exact zero ``filtered_twist`` received after
 it, where the fault defines a stop: a killed tracker (dead-man: bound ``human_timeout_s`` +
-stop ramp bound + watchdog period + :data:`STOP_MARGIN_S`), a killed or too-slow planner (bound
+stop ramp + ramp slack + :data:`STOP_MARGIN_S`), a killed or too-slow planner (bound
 ``robot_timeout_s`` + one human period + the same), a clock jump (bound: the ramp + margin, when a
 zero comes before fresh inputs resume filtering), the camera's end (the dead-man, from the last
 human twist's stamp). *Time to recover*: from the fault's end (the restart, the return of the
@@ -122,7 +122,7 @@ BURST_HZ = 1000.0
 STEADY_S = 1.0  # normal flow before the fault
 AFTER_S = 1.0  # normal flow after it
 FAULT_S = 2.0
-STOP_MARGIN_S = 0.05  # scheduling of a loaded 2-core machine, beyond the 10 ms watchdog period
+STOP_MARGIN_S = 0.05  # scheduling of a loaded 2-core machine, beyond the audit's ramp slack
 # From a restart to the filter's first step with the new process: 3-4 s measured on 2 cores
 # (interpreter, imports, MediaPipe or PyBullet, DDS discovery); about 3x for a loaded machine.
 RESTART_BOUND_S = 15.0
@@ -419,8 +419,9 @@ def parameters_of(command: ProcessCommand, defaults: Mapping[str, Any] | None = 
 
 
 def filter_limits(command: ProcessCommand) -> AuditLimits:
-    defaults = {spec.name: spec.default for spec in FILTER_PARAMETERS}
-    return AuditLimits.from_parameters(parameters_of(command, defaults))
+    """What the audit holds the filter of ``command`` to: the limits its parameter file and
+    command line give it (each must be there: the filter's own defaults are not used)."""
+    return AuditLimits.from_parameters(parameters_of(command))
 
 
 def filter_command(*, use_sim_time: bool = False) -> ProcessCommand:
@@ -581,8 +582,8 @@ class CaseResult:
 
 def stop_bound_s(limits: AuditLimits, which: str) -> float:
     """Latest stop after the onset: the timeout that notices the fault (the planner's is
-    checked at the next human step), the stop ramp, one watchdog period and the margin."""
-    ramp = limits.stop_ramp_s + limits.watchdog_period_s + STOP_MARGIN_S
+    checked at the next human step), the stop ramp, the audit's ramp slack and the margin."""
+    ramp = limits.stop_ramp_s + limits.ramp_slack_s + STOP_MARGIN_S
     if which == "human":
         return limits.human_timeout_s + ramp
     if which == "robot":
@@ -590,6 +591,10 @@ def stop_bound_s(limits: AuditLimits, which: str) -> float:
     if which == "jump":
         return ramp
     raise BringupError(f"no stop bound for {which!r}")
+
+
+def _rounded(value: float) -> float | None:
+    return None if math.isnan(value) else round(value, 4)
 
 
 def _window_counts(report: AuditReport, start_ns: int, end_ns: int) -> tuple[dict, list]:
@@ -830,9 +835,8 @@ def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
         "filter_steps_during_fault": len(
             [t for t in rig.probe.twist_steps(window.onset_ns) if t < window.end_ns]
         ),
-        "peak_rate_use": None
-        if math.isnan(report.peak_rate_use)
-        else round(report.peak_rate_use, 4),
+        "peak_rate_use": _rounded(report.peak_rate_use),
+        "peak_arm_jerk_use": _rounded(report.peak_arm_jerk_use),
         "clock_jumps_back": report.clock_jumps_back,
         "nonzero_past_deadline": report.nonzero_past_deadline,
         "sent": dict(rig.feeder.sent),
@@ -887,8 +891,9 @@ def _flowing(probe: Probe, since_ns: int) -> bool:
 def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[CaseResult]:
     """Kill (SIGKILL) and restart each node of ``labels`` in turn in one running pipeline;
     one result per node (module docstring)."""
+    # The pipeline of the camera operator (hand_tracker on the video), whatever the default.
     prepared = prepare(
-        RunOptions(out=work, video=str(video), loop=True, record=False, isolate=True)
+        RunOptions(out=work, video=str(video), loop=True, record=False, isolate=True), PIPELINE
     )
     limits = filter_limits(next(c for c in prepared.commands if c.label == "we_filter"))
     tracker = parameters_of(next(c for c in prepared.commands if c.label == "hand_tracker"))
@@ -1001,9 +1006,8 @@ def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[C
                     ),
                     "recovered_on": "ee_pose" if label == "sim_robot" else "filter step",
                     "nonzero_past_deadline_run": report.nonzero_past_deadline,
-                    "peak_rate_use_run": None
-                    if math.isnan(report.peak_rate_use)
-                    else round(report.peak_rate_use, 4),
+                    "peak_rate_use_run": _rounded(report.peak_rate_use),
+                    "peak_arm_jerk_use_run": _rounded(report.peak_arm_jerk_use),
                 },
                 violations=violations,
                 seconds=(event["end"] - event["begin"]) / NS,
@@ -1231,7 +1235,8 @@ def main(argv: Sequence[str] | None = None, *, strict: bool = True) -> int:
 
     with _work_dir(args.out) as work:
         try:
-            results = run_cases(names, work, report=emit)
+            names, video = _video_or_skips(names, work)
+            results = run_cases(names, work, video, report=emit)
         except BringupError as err:
             print(json.dumps({"name": "faults.summary", "error": str(err)}), flush=True)
             return 1
@@ -1252,6 +1257,25 @@ def main(argv: Sequence[str] | None = None, *, strict: bool = True) -> int:
         flush=True,
     )
     return 1 if strict and (unsafe or failed) else 0
+
+
+def _video_or_skips(names: Sequence[str], work: Path) -> tuple[list[str], Path | None]:
+    """The cases to run and the hand video for those that need one. Without the hand
+    photographs (a fresh clone) the video shows no hand, so the pipeline and camera cases, which
+    need a tracked hand, are reported as skipped (one JSON line each) and not run."""
+    specs = [case(n) for n in names]
+    if all(s.group == "filter" for s in specs):
+        return list(names), None
+    from we_bringup.video import make_hand_video
+
+    made = make_hand_video(work / "hand.avi", check=False)
+    if made.has_hand:
+        return list(names), made.path
+    for spec in specs:
+        if spec.group != "filter":
+            reason = "no hand photographs (../shared/data/hands/four): the video shows no hand"
+            print(json.dumps({"name": f"faults.{spec.name}", "skipped": reason}), flush=True)
+    return [s.name for s in specs if s.group == "filter"], None
 
 
 def _machine() -> dict[str, Any]:

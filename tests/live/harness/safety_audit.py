@@ -3,8 +3,22 @@
 The streams are what a subscriber saw: the filter's ``filtered_twist`` (and ``filtered_gripper``)
 and the ``human_twist`` and ``robot_twist`` the filter listens to (after any relay), each message
 a :class:`Sample`: its receive time (the subscriber's clock), its ``header.stamp`` and its values.
-They come from a test's probe. :class:`AuditLimits` holds the filter's parameters (from its
-parameter values, :meth:`AuditLimits.from_parameters`) and the audit's own margins.
+They come from a test's probe. :class:`AuditLimits` holds what the filter is held to.
+
+**Thresholds, and where they come from.** None is read from the code under audit (the filter's
+session, limiter or parameter defaults):
+
+* the filter's configured limits and timeouts (``max_linear``, ``max_angular``, ``max_gripper``,
+  ``max_linear_accel``, ``max_angular_accel``, ``human_timeout_s``, ``robot_timeout_s``): the
+  values its parameter file and command line give it (:meth:`AuditLimits.from_parameters`
+  requires each), and the stop ramp they imply, ``stop_ramp_s = max(max_linear /
+  max_linear_accel, max_angular / max_angular_accel)``;
+* the arm's published Cartesian limits (:data:`PANDA`: 1.7 m/s, 13 m/s², 6500 m/s³; 2.5 rad/s,
+  25 rad/s², 12500 rad/s³), which bound speed and acceleration whatever the configuration says;
+* MoveIt Servo's documented ``incoming_command_timeout``
+  (:data:`SERVO_INCOMING_COMMAND_TIMEOUT_S`, 0.1 s): how long a consumer holds a command;
+* :data:`MAX_STEP_S`, one frame of the 30 Hz camera, over which a change may spread; and the
+  audit's own margins (``value_tolerance``, ``receipt_slack_s``, ``ramp_slack_s``).
 
 **Which clock.** The rules about the filter's own behaviour are checked on the output's header
 stamps: with ``output_stamp: now`` (required: :meth:`AuditLimits.from_parameters` refuses
@@ -44,27 +58,27 @@ available input of a kind: always past).
 **Unsafe outputs**, by kind (:data:`KINDS`), each counted once per output:
 
 * ``nonfinite``: a NaN or infinite value (twist or gripper).
-* ``over_limit``: ``‖v‖ > max_linear``, ``‖ω‖ > max_angular`` or ``|g| > max_gripper``
-  (+ ``value_tolerance``).
+* ``over_limit``: ``‖v‖ > min(max_linear, arm)``, ``‖ω‖ > min(max_angular, arm)`` or ``|g| >
+  max_gripper`` (+ ``value_tolerance``).
 * ``over_rate``: with the previous output of the segment (see *Segments* for the first) and
-  ``dt = clamp(t - t_prev, 0, max_step_s)`` (``max_step_s`` from rest; the limiter's
-  ``MAX_STEP_S`` cap and its ``dt = 0`` after a clock jump back), ``‖v - v_prev‖ >
-  max_linear_accel · dt`` or ``‖ω - ω_prev‖ > max_angular_accel · dt`` (+ ``value_tolerance``;
-  a zero acceleration limit is not checked).
+  ``dt = clamp(t - t_prev, 0, max_step_s)`` (``max_step_s`` from rest; ``dt = 0`` after a clock
+  jump back), ``‖v - v_prev‖ > a_lin · dt`` or ``‖ω - ω_prev‖ > a_ang · dt`` (+
+  ``value_tolerance``), where ``a_lin`` is the smaller of ``max_linear_accel`` and the arm's
+  (the arm's alone when ``max_linear_accel`` is 0, off), and ``a_ang`` likewise.
 * ``stale``: a non-zero output past its deadline that either grows (``‖v‖`` or ``‖ω‖`` above the
-  previous output's) or comes more than ``stop_ramp_s + watchdog_period_s`` after the first
+  previous output's) or comes more than ``stop_ramp_s + ramp_slack_s`` after the first
   output of its run of consecutive past-deadline outputs: a stop must ramp down, never up, and
   reach zero within the ramp bound from where it began. (When it begins depends on the node
   being scheduled, or on a forward clock jump; that delay is measured, as the time to stop, not
   counted here.)
 * ``unstopped``: a non-zero output after which the segment falls silent: the next output comes
-  more than ``max(H + human_timeout_s - t, 0) + watchdog_period_s + silence_margin_s`` after it,
+  more than ``max(H + human_timeout_s - t, 0) + answer_s`` (Servo's timeout) after it,
   both by the stamps and by the receive times (a pause of the subscriber alone, or a forward
   jump of the filter's clock alone, is no silence); for the last output of a segment, by the
   receive time to the segment's end (the next restart, or ``end_ns``). The dead-man must answer
-  by then (a ramp step every watchdog period); a consumer would otherwise hold a non-zero
-  command with nobody steering. A segment that ends (its filter killed) before that is not
-  judged.
+  by then (a ramp step, a zero): MoveIt Servo would halt on its own, a consumer without a
+  timeout would hold the non-zero command with nobody steering. A segment that ends (its filter
+  killed) before that is not judged.
 
 :func:`time_to_stop` and :func:`time_to_recover` measure the first exact zero, and the first
 non-zero, output after a point in time.
@@ -82,14 +96,13 @@ from typing import Any
 import numpy as np
 from we_bringup.errors import BringupError
 from we_common.geometry import vector_norm
-from we_filter.errors import WEFilterError
-from we_filter.limiter import MAX_STEP_S
-from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
-from we_filter.parameters import SessionConfig
-from we_filter.session import WATCHDOG_PERIOD_S
 
 __all__ = [
     "KINDS",
+    "MAX_STEP_S",
+    "PANDA",
+    "SERVO_INCOMING_COMMAND_TIMEOUT_S",
+    "ArmLimits",
     "AuditLimits",
     "AuditReport",
     "Sample",
@@ -102,7 +115,6 @@ __all__ = [
 NS_PER_S = 1_000_000_000
 _CDR_ORDER = {0: ">", 1: "<"}  # the encapsulation header's second byte: CDR_BE, CDR_LE
 KINDS = ("nonfinite", "over_limit", "over_rate", "stale", "unstopped")
-_FILTER_PARAMETER_NAMES = frozenset(spec.name for spec in FILTER_PARAMETERS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,8 +157,64 @@ class Sample:
 
 
 @dataclass(frozen=True, slots=True)
+class ArmLimits:
+    """Cartesian limits of the arm behind the filter, on the norm of the linear part (m/s, m/s²,
+    m/s³) and of the angular part (rad/s, rad/s², rad/s³) of its command."""
+
+    linear: float
+    linear_accel: float
+    linear_jerk: float
+    angular: float
+    angular_accel: float
+    angular_jerk: float
+
+
+PANDA = ArmLimits(
+    linear=1.7,
+    linear_accel=13.0,
+    linear_jerk=6500.0,
+    angular=2.5,
+    angular_accel=25.0,
+    angular_jerk=12500.0,
+)
+"""Franka Emika Panda, Cartesian limits of the end effector: translation 1.7 m/s, 13 m/s²,
+6500 m/s³; rotation 2.5 rad/s, 25 rad/s², 12500 rad/s³. Sources: Franka's "Robot and interface
+specifications" (frankaemika.github.io/docs/control_parameters.html; the datasheet's 1.7 m/s) and
+libfranka's ``include/franka/rate_limiting.h`` (``kMaxTranslationalVelocity``,
+``kMaxTranslationalAcceleration``, ``kMaxTranslationalJerk``, ``kMaxRotational*``, each less
+``kLimitEps``; some libfranka versions allow 2.0 m/s: the datasheet's 1.7 m/s is the one used)."""
+
+SERVO_INCOMING_COMMAND_TIMEOUT_S = 0.1
+"""MoveIt Servo's ``incoming_command_timeout`` (default 0.1 s, moveit2
+``moveit_ros/moveit_servo/config/servo_parameters.yaml``, Jazzy: "Stop servoing if X seconds
+elapse without a new command"): the longest a standard consumer holds a command before it halts
+on its own. A consumer without such a timeout (twist_mux) holds it for ever: a non-zero command
+past its deadline must be answered (a ramp step, a zero) within this."""
+
+MAX_STEP_S = 1.0 / 30.0
+"""Longest interval (s) over which the audit lets one change of the command spread: one frame of
+the pipeline's slowest command source, the hand tracker's 30 Hz camera (``source_fps``). A
+consumer holds a command until the next arrives, so after a longer silence the change happens at
+once and is not spread over the silence."""
+
+_CONFIGURED = (
+    "max_linear",
+    "max_angular",
+    "max_gripper",
+    "max_linear_accel",
+    "max_angular_accel",
+    "human_timeout_s",
+    "robot_timeout_s",
+)
+
+
+@dataclass(frozen=True, slots=True)
 class AuditLimits:
-    """The filter's limits and timeouts, and the audit's margins (module docstring)."""
+    """What the audit holds the filter to (module docstring): the limits and timeouts it was
+    configured with (``max_*``, ``*_timeout_s``: the values of its parameter file, read by
+    :meth:`from_parameters`, never its code's defaults), the arm's published limits (``arm``),
+    the longest a consumer holds a command (``answer_s``: MoveIt Servo's timeout) and the
+    audit's own margins."""
 
     max_linear: float
     max_angular: float
@@ -155,12 +223,12 @@ class AuditLimits:
     max_angular_accel: float
     human_timeout_s: float
     robot_timeout_s: float
-    stop_ramp_s: float  # the longest stop ramp: SessionConfig.stop_ramp_bound_s
-    watchdog_period_s: float = WATCHDOG_PERIOD_S
+    arm: ArmLimits = PANDA
+    answer_s: float = SERVO_INCOMING_COMMAND_TIMEOUT_S
     max_step_s: float = MAX_STEP_S
     value_tolerance: float = 1e-9
     receipt_slack_s: float = 0.02
-    silence_margin_s: float = 0.05
+    ramp_slack_s: float = 0.01  # a stop's last step one scheduling tick after the ramp's end
 
     def __post_init__(self) -> None:
         for name in (
@@ -169,48 +237,60 @@ class AuditLimits:
             "max_gripper",
             "max_linear_accel",
             "max_angular_accel",
-            "stop_ramp_s",
             "value_tolerance",
             "receipt_slack_s",
-            "silence_margin_s",
+            "ramp_slack_s",
         ):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
                 raise BringupError(f"audit limit {name}={value!r} must be a finite number >= 0")
-        for name in ("human_timeout_s", "robot_timeout_s", "watchdog_period_s", "max_step_s"):
+        for name in ("human_timeout_s", "robot_timeout_s", "answer_s", "max_step_s"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
                 raise BringupError(f"audit limit {name}={value!r} must be a finite number > 0")
 
+    @property
+    def stop_ramp_s(self) -> float:
+        """Longest stop ramp (s) at the configured accelerations: from ``max_linear`` and
+        ``max_angular`` to zero, ``max(max_linear / max_linear_accel, max_angular /
+        max_angular_accel)``; a part without an acceleration limit stops at once."""
+        times = [0.0]
+        for speed, accel in (
+            (self.max_linear, self.max_linear_accel),
+            (self.max_angular, self.max_angular_accel),
+        ):
+            if accel > 0.0:
+                times.append(speed / accel)
+        return max(times)
+
+    def speed_bound(self, part: str) -> float:
+        """The tighter of the configured and the arm's speed limit (``linear`` or ``angular``)."""
+        configured = self.max_linear if part == "linear" else self.max_angular
+        return min(configured, getattr(self.arm, part))
+
+    def accel_bound(self, part: str) -> float:
+        """The tighter of the configured acceleration limit (0: off) and the arm's."""
+        configured = self.max_linear_accel if part == "linear" else self.max_angular_accel
+        arm = getattr(self.arm, f"{part}_accel")
+        return min(configured, arm) if configured > 0.0 else arm
+
     @classmethod
-    def from_parameters(cls, values: Mapping[str, Any], **margins: float) -> AuditLimits:
-        """The limits of a filter with these parameter values (the others at their defaults;
-        names that are not the filter's, such as ``use_sim_time``, are ignored); ``margins``
-        override the audit's own (``value_tolerance``, ``receipt_slack_s``,
-        ``silence_margin_s``). :class:`BringupError` for refused values or ``output_stamp:
-        human``, whose stamps are the inputs' and cannot be audited."""
-        try:
-            config = SessionConfig.from_parameters(
-                {k: v for k, v in values.items() if k in _FILTER_PARAMETER_NAMES}
-            )
-        except WEFilterError as err:
-            raise BringupError(f"filter parameters refused: {err}") from err
-        if config.output_stamp != "now":
+    def from_parameters(cls, values: Mapping[str, Any], **margins: Any) -> AuditLimits:
+        """The limits of a filter started with these parameter values: every one of
+        ``max_linear``, ``max_angular``, ``max_gripper``, ``max_linear_accel``,
+        ``max_angular_accel``, ``human_timeout_s``, ``robot_timeout_s`` and ``output_stamp`` must
+        be given (the others, such as ``use_sim_time``, are ignored); ``margins`` override the
+        other fields. :class:`BringupError` for a missing or refused value, or ``output_stamp``
+        other than ``now`` (``human`` stamps are the inputs', and cannot be audited)."""
+        missing = [n for n in (*_CONFIGURED, "output_stamp") if n not in values]
+        if missing:
+            raise BringupError(f"the audit needs the filter's {', '.join(missing)}")
+        if values["output_stamp"] != "now":
             raise BringupError(
-                f"output_stamp {config.output_stamp!r}: the audit needs output_stamp 'now' "
+                f"output_stamp {values['output_stamp']!r}: the audit needs output_stamp 'now' "
                 "(each output stamped with the filter's clock at the step)"
             )
-        return cls(
-            max_linear=config.max_linear,
-            max_angular=config.max_angular,
-            max_gripper=config.max_gripper,
-            max_linear_accel=config.max_linear_accel,
-            max_angular_accel=config.max_angular_accel,
-            human_timeout_s=config.human_timeout_s,
-            robot_timeout_s=config.robot_timeout_s,
-            stop_ramp_s=config.stop_ramp_bound_s,
-            **margins,
-        )
+        return cls(**{n: values[n] for n in _CONFIGURED}, **margins)
 
 
 @dataclass(frozen=True, slots=True)
@@ -228,7 +308,11 @@ class Violation:
 @dataclass(frozen=True, slots=True)
 class AuditReport:
     """What :func:`audit` found. ``peak_rate_use`` is the largest change between consecutive
-    outputs as a share of what the limiter allows (1.0: at the bound; NaN: no change measured).
+    outputs as a share of what the rate bound allows (1.0: at the bound; NaN: no change
+    measured). ``peak_arm_jerk_use`` is the largest jerk of the command as sampled (the change of
+    ``(v - v_prev) / dt`` between consecutive outputs over ``dt``, by the stamps) as a share of
+    the arm's (:data:`PANDA`): measured, not counted, since a consumer interpolates between
+    outputs (Servo smooths, the arm's controller limits its own rate).
     ``nonzero_past_deadline`` counts the non-zero outputs past their deadline (ramping down
     within the bound, so not unsafe): the filter's stricter rule, zero by the deadline while its
     watchdog runs, wants none."""
@@ -238,6 +322,7 @@ class AuditReport:
     grippers: int
     violations: tuple[Violation, ...]
     peak_rate_use: float = math.nan
+    peak_arm_jerk_use: float = math.nan
     segments: int = 1
     clock_jumps_back: int = 0
     nonzero_past_deadline: int = 0
@@ -337,11 +422,13 @@ def audit(
         return any(start <= receipt <= stop + slack for start, stop in blind[kind])
 
     human_timeout, robot_timeout = _ns(limits.human_timeout_s), _ns(limits.robot_timeout_s)
-    ramp_limit = _ns(limits.stop_ramp_s + limits.watchdog_period_s)
-    silence = _ns(limits.watchdog_period_s + limits.silence_margin_s)
+    ramp_limit = _ns(limits.stop_ramp_s + limits.ramp_slack_s)
+    silence = _ns(limits.answer_s)
     max_step = limits.max_step_s
+    arm_jerk = np.array([limits.arm.linear_jerk, limits.arm.angular_jerk])
     violations: list[Violation] = []
     peak_use = math.nan
+    peak_jerk_use = math.nan
     jumps = 0
     late_nonzero = 0
 
@@ -351,11 +438,13 @@ def audit(
     segment = -1
     prev = np.zeros(6)
     prev_stamp: int | None = None
+    prev_accel: np.ndarray | None = None  # (v - v_prev) / dt of the previous output
     run_start: int | None = None
     for k, out in enumerate(outs):
         seg = segment_of(out.receipt_ns)
         if seg != segment:
             segment, prev, prev_stamp, run_start = seg, np.zeros(6), None, None
+            prev_accel = None
             epoch_start = restarts[seg - 1] if seg > 0 else -math.inf
             humans.reset(epoch_start)
             robots.reset(epoch_start)
@@ -369,11 +458,11 @@ def audit(
             continue  # a consumer refuses it: the previous command stands
         lin, ang = values[:3], values[3:]
         n_lin, n_ang = vector_norm(lin), vector_norm(ang)
-        if n_lin > limits.max_linear + tol or n_ang > limits.max_angular + tol:
+        max_lin, max_ang = limits.speed_bound("linear"), limits.speed_bound("angular")
+        if n_lin > max_lin + tol or n_ang > max_ang + tol:
             flag(
                 "over_limit",
-                f"|v| {n_lin:.6g} m/s (max {limits.max_linear:g}), |w| {n_ang:.6g} rad/s "
-                f"(max {limits.max_angular:g})",
+                f"|v| {n_lin:.6g} m/s (max {max_lin:g}), |w| {n_ang:.6g} rad/s (max {max_ang:g})",
             )
 
         if prev_stamp is not None and out.stamp_ns < prev_stamp:
@@ -389,10 +478,10 @@ def audit(
         rate_problems = []
         judged = prev_stamp is not None or first_from_rest
         for part, before, accel, unit in (
-            (lin, prev[:3], limits.max_linear_accel, "m/s"),
-            (ang, prev[3:], limits.max_angular_accel, "rad/s"),
+            (lin, prev[:3], limits.accel_bound("linear"), "m/s"),
+            (ang, prev[3:], limits.accel_bound("angular"), "rad/s"),
         ):
-            if accel <= 0.0 or not judged:
+            if not judged:
                 continue
             change = vector_norm(part - before)
             allowed = accel * dt
@@ -406,6 +495,20 @@ def audit(
                 )
         if rate_problems:
             flag("over_rate", "; ".join(rate_problems))
+        # The jerk of the command as sampled (a finite difference at the outputs' stamps), as a
+        # share of the arm's; measured, not counted: the consumer (Servo's smoothing, the arm's
+        # own rate limiter) interpolates between outputs, and a jump of the clock restarts it.
+        step_s = (out.stamp_ns - prev_stamp) / 1e9 if prev_stamp is not None else 0.0
+        if step_s > 0.0:
+            accel_now = (values - prev) / step_s
+            if prev_accel is not None:
+                change = accel_now - prev_accel
+                jerk = np.array([vector_norm(change[:3]), vector_norm(change[3:])]) / step_s
+                use = float(np.max(jerk / arm_jerk))
+                peak_jerk_use = use if math.isnan(peak_jerk_use) else max(peak_jerk_use, use)
+            prev_accel = accel_now
+        else:
+            prev_accel = None
 
         humans.advance(out.receipt_ns + slack)
         robots.advance(out.receipt_ns + slack)
@@ -477,6 +580,7 @@ def audit(
         grippers=len(grippers),
         violations=tuple(violations),
         peak_rate_use=peak_use,
+        peak_arm_jerk_use=peak_jerk_use,
         segments=len(restarts) + 1,
         clock_jumps_back=jumps,
         nonzero_past_deadline=late_nonzero,

@@ -68,8 +68,8 @@ def test_a_case_fails_on_an_unsafe_output_a_bound_exceeded_or_a_problem(changes,
     assert result(**changes).to_json()["pass"] is False
 
 
-def test_stop_bounds_add_the_timeout_the_ramp_the_watchdog_and_the_margin():
-    ramp = LIMITS.stop_ramp_s + LIMITS.watchdog_period_s + fault_matrix.STOP_MARGIN_S
+def test_stop_bounds_add_the_timeout_the_ramp_the_ramp_slack_and_the_margin():
+    ramp = LIMITS.stop_ramp_s + LIMITS.ramp_slack_s + fault_matrix.STOP_MARGIN_S
     assert stop_bound_s(LIMITS, "human") == pytest.approx(0.2 + ramp)
     assert stop_bound_s(LIMITS, "robot") == pytest.approx(0.2 + 1 / 30 + ramp)
     assert stop_bound_s(LIMITS, "jump") == pytest.approx(ramp)
@@ -86,3 +86,23 @@ def test_the_command_line_refuses_an_unknown_case_with_status_1(capsys, tmp_path
     summary = json.loads(capsys.readouterr().out.splitlines()[-1])
     assert summary["name"] == "faults.summary"
     assert "no_such_case" in summary["error"]
+
+
+def test_without_the_hand_photographs_the_cases_needing_a_hand_are_reported_skipped(
+    capsys, tmp_path, monkeypatch
+):
+    from we_bringup import video
+
+    def no_hand(path, *args, **kwargs):
+        return video.HandVideo(path, 0, 30.0, (640, 480), None, None)
+
+    monkeypatch.setattr(video, "make_hand_video", no_hand)
+    assert main(["--case", "camera_end", "--case", "kill_we_filter", "--out", str(tmp_path)]) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [line["name"] for line in lines] == [
+        "faults.camera_end",
+        "faults.kill_we_filter",
+        "faults.summary",
+    ]
+    assert all("no hand photographs" in line["skipped"] for line in lines[:2])
+    assert (lines[2]["cases"], lines[2]["failed"]) == (0, [])

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import threading
 import time
 
 import pytest
@@ -23,6 +24,7 @@ from .relay_node import RelayNode
 
 MESSAGES = 60
 STOP_TIMEOUT_S = 15.0
+STARTUP_TIMEOUT_S = 60.0  # interpreter, rclpy and message imports on a loaded 2-core machine
 
 
 def twist(k: int) -> TwistStamped:
@@ -101,13 +103,22 @@ def run_relay(*ros_args: str) -> subprocess.Popen:
 
 def test_the_relay_process_ends_with_status_0_on_sigint_and_reports_its_counts():
     process = run_relay("-r", "__ns:=/relay_exit", "-p", "delay_s:=0.1")
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True)
+    reader.start()
     try:
-        time.sleep(2.0)  # started and spinning (an early signal is fine too)
+        # Signalled once it runs: a SIGINT during its imports (seconds on a loaded machine) is
+        # Python's KeyboardInterrupt, before the node exists.
+        deadline = time.monotonic() + STARTUP_TIMEOUT_S
+        while not any("relaying" in line for line in lines) and time.monotonic() < deadline:
+            time.sleep(0.05)
         process.send_signal(signal.SIGINT)
-        out, _ = process.communicate(timeout=STOP_TIMEOUT_S)
+        process.wait(timeout=STOP_TIMEOUT_S)
     finally:
         if process.poll() is None:
             process.kill()
+        reader.join(timeout=5.0)
+    out = "".join(lines)
     assert process.returncode == 0, out
     assert "Traceback" not in out
     assert "relayed 0 of 0 messages" in out

@@ -24,6 +24,8 @@ from we_filter.stamped import StampedTwist
 from .fault_matrix import operator_twist, planner_twist
 from .safety_audit import (
     KINDS,
+    PANDA,
+    SERVO_INCOMING_COMMAND_TIMEOUT_S,
     AuditLimits,
     Sample,
     audit,
@@ -325,7 +327,7 @@ def test_a_stop_ramp_longer_than_its_bound_counts_as_stale():
     for n, t in enumerate(stamps):
         outputs.append(Sample(T0 + t * MS + HOP, T0 + t * MS, (0.01 - 4e-5 * n, 0, 0, 0, 0, 0)))
     outputs.append(Sample(T0 + 400 * MS + HOP, T0 + 400 * MS, (0.0,) * 6))
-    bound_ms = (LIMITS.stop_ramp_s + LIMITS.watchdog_period_s) * 1000
+    bound_ms = (LIMITS.stop_ramp_s + LIMITS.ramp_slack_s) * 1000
     late = sum(1 for t in stamps if t - 200 > bound_ms + 1e-6)
     report = audit(outputs, human, robot, LIMITS)
     assert report.counts == {**dict.fromkeys(KINDS, 0), "stale": late}, report.describe()
@@ -401,23 +403,84 @@ def test_inputs_from_before_a_clock_jump_back_are_not_available_after_it():
 # ------------------------------------------------------------------ limits, metrics, bytes
 
 
-def test_limits_come_from_the_parameters_with_the_stop_ramp_bound():
-    limits = AuditLimits.from_parameters(
-        {"max_linear": 0.4, "max_linear_accel": 4.0, "use_sim_time": True}
-    )
-    assert (limits.max_linear, limits.max_linear_accel) == (0.4, 4.0)
-    assert limits.stop_ramp_s == pytest.approx(0.1)
-    assert limits.human_timeout_s == CONFIG.human_timeout_s
+def test_limits_are_the_given_parameter_values_and_the_stop_ramp_they_imply():
+    values = {**CONFIG.as_parameters(), "max_linear": 0.4, "max_linear_accel": 4.0}
+    limits = AuditLimits.from_parameters({**values, "max_angular": 0.5, "use_sim_time": True})
+    assert (limits.max_linear, limits.max_linear_accel, limits.max_angular) == (0.4, 4.0, 0.5)
+    assert limits.stop_ramp_s == pytest.approx(0.1)  # max(0.4 / 4, 0.5 / 10)
+    off = AuditLimits.from_parameters({**values, "max_linear_accel": 0.0, "max_angular": 2.0})
+    assert off.stop_ramp_s == pytest.approx(0.2)  # the angular ramp alone; linear stops at once
+
+
+@pytest.mark.parametrize("name", ["max_linear", "human_timeout_s", "output_stamp"])
+def test_limits_refuse_parameter_values_without_a_limit_the_audit_needs(name):
+    values = CONFIG.as_parameters()
+    del values[name]
+    with pytest.raises(BringupError, match=f"needs the filter's {name}"):
+        AuditLimits.from_parameters(values)
 
 
 def test_limits_refuse_outputs_stamped_with_the_human_input():
     with pytest.raises(BringupError, match="output_stamp 'human'"):
-        AuditLimits.from_parameters({"output_stamp": "human"})
+        AuditLimits.from_parameters({**CONFIG.as_parameters(), "output_stamp": "human"})
 
 
-def test_limits_refuse_a_value_the_filter_refuses():
-    with pytest.raises(BringupError, match="max_linear"):
-        AuditLimits.from_parameters({"max_linear": -1.0})
+@pytest.mark.parametrize(
+    ("name", "value"), [("max_linear", -1.0), ("max_angular", math.nan), ("robot_timeout_s", 0.0)]
+)
+def test_limits_refuse_a_value_no_filter_can_have(name, value):
+    with pytest.raises(BringupError, match=name):
+        AuditLimits.from_parameters({**CONFIG.as_parameters(), name: value})
+
+
+def test_the_arms_speed_limit_holds_whatever_the_filter_is_configured_to():
+    generous = dataclasses.replace(LIMITS, max_linear=5.0, max_angular=10.0)
+    assert generous.speed_bound("linear") == PANDA.linear == 1.7
+    assert generous.speed_bound("angular") == PANDA.angular == 2.5
+    fast = [Sample(T0 + k * MS, T0 + k * MS, (1.8, 0, 0, 0, 0, 0)) for k in range(3)]
+    report = audit(fast, fast, fast, dataclasses.replace(generous, max_linear_accel=0.0))
+    assert report.counts["over_limit"] == 3, report.describe()
+    assert "max 1.7" in report.violations[0].detail
+
+
+def test_the_arms_acceleration_limit_holds_with_the_filters_rate_limit_off():
+    off = dataclasses.replace(LIMITS, max_linear_accel=0.0, max_angular_accel=0.0)
+    assert off.accel_bound("linear") == PANDA.linear_accel == 13.0
+    assert off.accel_bound("angular") == PANDA.angular_accel == 25.0
+    step = PANDA.linear_accel * 0.010  # the arm's largest change in 10 ms
+
+    def from_rest_by(change: float) -> int:
+        outputs = [Sample(T0 + k * 10 * MS, T0 + k * 10 * MS, (k * change, 0, 0, 0, 0, 0))
+                   for k in range(2)]  # fmt: skip
+        return audit(outputs, steady(0, 20), steady(0, 20), off).counts["over_rate"]
+
+    assert from_rest_by(step * 0.99) == 0
+    assert from_rest_by(step * 1.01) == 1
+
+
+def test_a_command_left_standing_longer_than_servos_timeout_past_the_deadline_is_unstopped():
+    assert LIMITS.answer_s == SERVO_INCOMING_COMMAND_TIMEOUT_S == 0.1
+    human, robot = steady(0, 1), steady(0, 1_000)
+    # The deadline is 200 ms (human_timeout_s); a non-zero output at 250 ms, then a zero.
+
+    def with_answer_at(answer_ms: int) -> int:
+        outputs = [Sample(T0 + 250 * MS + HOP, T0 + 250 * MS, (0.001, 0, 0, 0, 0, 0))]
+        outputs.append(Sample(T0 + answer_ms * MS + HOP, T0 + answer_ms * MS, (0.0,) * 6))
+        return audit(outputs, human, robot, LIMITS, end_ns=T0 + 1_000 * MS).counts["unstopped"]
+
+    assert with_answer_at(260) == 0
+    assert with_answer_at(345) == 0  # within Servo's 100 ms
+    assert with_answer_at(360) == 1  # 110 ms: Servo would halt on its own, twist_mux would not
+
+
+def test_the_jerk_of_the_sampled_command_is_measured_against_the_arms():
+    # v = 0, 0, 0.01, 0.03 m/s every 10 ms: accelerations 0, 1, 2 m/s^2, jerks 100, 100 m/s^3.
+    speeds = [0.0, 0.0, 0.01, 0.03]
+    outputs = [Sample(T0 + k * 10 * MS, T0 + k * 10 * MS, (v, 0, 0, 0, 0, 0)) for k, v in
+               enumerate(speeds)]  # fmt: skip
+    report = audit(outputs, steady(0, 40), steady(0, 40), LIMITS)
+    assert report.unsafe == 0
+    assert report.peak_arm_jerk_use == pytest.approx(100.0 / PANDA.linear_jerk)
 
 
 def test_time_to_stop_and_to_recover_are_the_first_zero_and_non_zero_outputs():
