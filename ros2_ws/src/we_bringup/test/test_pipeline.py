@@ -11,10 +11,14 @@ from hypothesis import strategies as st
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
     ARGUMENTS,
+    MODEL_PIPELINE,
     NAMESPACE,
     NODE_LAUNCHES,
+    OPERATORS,
     PIPELINE,
     RECORDER,
+    RESET_ORDER,
+    SCENE_CAMERA,
     ArgumentBinding,
     LaunchArgument,
     NodeDescription,
@@ -59,7 +63,7 @@ def test_the_hand_tracker_takes_the_video_source():
 def test_sim_robot_publishes_the_clock_when_the_others_use_sim_time():
     values = PIPELINE.argument_values(use_sim_time="true")
     sim = PIPELINE.node("sim_robot").resolved_parameters(values)
-    assert sim == {"gui": False, "publish_clock": True}
+    assert sim == {**SCENE_CAMERA, "gui": False, "publish_clock": True}
     for label in ("robot_policy", "we_filter", "hand_tracker"):
         assert PIPELINE.node(label).resolved_parameters(values)["use_sim_time"] is True
 
@@ -209,3 +213,19 @@ def test_every_string_stays_the_same_string_through_yaml(value):
 def test_format_parameter_value_refuses_other_types():
     with pytest.raises(BringupError, match=r"parameter value \{'a': 1\}"):
         format_parameter_value({"a": 1})
+
+
+def test_the_scene_camera_is_large_and_fast_enough_for_the_episode_video():
+    assert SCENE_CAMERA["camera_width"] >= 320
+    assert SCENE_CAMERA["camera_height"] >= 240
+    assert SCENE_CAMERA["camera_rate"] >= 10.0
+
+
+def test_the_model_pipeline_runs_the_simulated_operator_in_place_of_the_hand_tracker():
+    labels = [n.label for n in MODEL_PIPELINE.nodes]
+    assert "hand_tracker" not in labels
+    assert "sim_operator" in labels
+    assert MODEL_PIPELINE.video_node is None
+    assert OPERATORS == {"model": MODEL_PIPELINE, "hand": PIPELINE}
+    assert set(RESET_ORDER) <= set(labels)
+    assert RESET_ORDER[-1] == "sim_robot"

@@ -143,7 +143,9 @@ def test_a_missing_placeholder_is_an_error():
 
 @pytest.mark.usefixtures("_no_ament")
 def test_prepare_records_first_and_passes_the_video_to_the_hand_tracker(tmp_path):
-    run = prepare(RunOptions(out=tmp_path, video="/videos/hand.mp4", isolate=False))
+    run = prepare(
+        RunOptions(out=tmp_path, operator="hand", video="/videos/hand.mp4", isolate=False)
+    )
     assert [c.label for c in run.commands] == [
         "we_record",
         "sim_robot",
@@ -163,7 +165,7 @@ def test_prepare_records_first_and_passes_the_video_to_the_hand_tracker(tmp_path
 def test_prepare_isolates_the_childrens_environment_only(tmp_path, monkeypatch):
     monkeypatch.delenv("WE_DDS_ISOLATED", raising=False)
     monkeypatch.setenv("ROS_DOMAIN_ID", "7")
-    run = prepare(RunOptions(out=tmp_path, video="0", record=False))
+    run = prepare(RunOptions(out=tmp_path, operator="hand", video="0", record=False))
     assert run.env["ROS_DOMAIN_ID"] == str(run.domain_id) != "7"
     assert run.env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert os.environ["ROS_DOMAIN_ID"] == "7"
@@ -172,7 +174,7 @@ def test_prepare_isolates_the_childrens_environment_only(tmp_path, monkeypatch):
 @pytest.mark.usefixtures("_no_ament")
 def test_prepare_without_isolation_keeps_the_domain(tmp_path, monkeypatch):
     monkeypatch.setenv("ROS_DOMAIN_ID", "7")
-    run = prepare(RunOptions(out=tmp_path, video="0", record=False, isolate=False))
+    run = prepare(RunOptions(out=tmp_path, operator="hand", video="0", record=False, isolate=False))
     assert run.env["ROS_DOMAIN_ID"] == "7"
     assert run.domain_id is None
 
@@ -181,20 +183,28 @@ def test_prepare_without_isolation_keeps_the_domain(tmp_path, monkeypatch):
 def test_prepare_refuses_to_overwrite_an_earlier_bag(tmp_path):
     (tmp_path / "bag").mkdir()
     with pytest.raises(BringupError, match="pass --overwrite"):
-        prepare(RunOptions(out=tmp_path, video="0", isolate=False))
-    run = prepare(RunOptions(out=tmp_path, video="0", isolate=False, overwrite=True))
+        prepare(RunOptions(out=tmp_path, operator="hand", video="0", isolate=False))
+    run = prepare(
+        RunOptions(out=tmp_path, operator="hand", video="0", isolate=False, overwrite=True)
+    )
     assert not run.bag.exists()
 
 
 @pytest.mark.usefixtures("_no_ament")
 def test_prepare_refuses_parameters_for_an_unknown_node(tmp_path):
     with pytest.raises(BringupError, match=r"--param for unknown node\(s\) \['planner'\]"):
-        prepare(RunOptions(out=tmp_path, video="0", isolate=False, parameters={"planner": {}}))
+        prepare(
+            RunOptions(
+                out=tmp_path, operator="hand", video="0", isolate=False, parameters={"planner": {}}
+            )
+        )
 
 
 @pytest.mark.usefixtures("_no_ament")
 def test_prepare_generates_the_hand_video_when_none_is_given(tmp_path, capsys):
-    run = prepare(RunOptions(out=tmp_path, hands=tmp_path / "no_photos", isolate=False))
+    run = prepare(
+        RunOptions(out=tmp_path, operator="hand", hands=tmp_path / "no_photos", isolate=False)
+    )
     assert run.video_source == str(tmp_path / "hand.avi")
     assert (tmp_path / "hand.avi").is_file()
     assert "has no hand" in capsys.readouterr().err
@@ -394,3 +404,68 @@ def test_a_parameter_file_comes_from_the_install_prefix_of_an_unsourced_colcon_i
     config.write_text("/**:\n  ros__parameters: {}\n")
     monkeypatch.syspath_prepend(str(package_dir.parent))
     assert find_params_file("demo_cfg", "demo.yaml") == config
+
+
+@pytest.mark.usefixtures("_no_ament")
+def test_prepare_runs_the_simulated_operator_by_default_without_a_hand_video(tmp_path):
+    run = prepare(RunOptions(out=tmp_path, isolate=False))
+    assert run.node_labels == ["sim_robot", "robot_policy", "we_filter", "sim_operator"]
+    assert run.video_source is None
+    assert not (tmp_path / "hand.avi").exists()
+
+
+@pytest.mark.usefixtures("_no_ament")
+def test_seed_sets_the_first_episode_of_every_seeded_node_and_param_still_wins(tmp_path):
+    options = RunOptions(
+        out=tmp_path, isolate=False, seed=7, parameters={"robot_policy": {"seed": 3}}
+    )
+    seeds = {c.label: c.parameters.get("seed") for c in prepare(options).commands}
+    assert seeds == {
+        "we_record": None,
+        "sim_robot": 7,
+        "robot_policy": 3,
+        "we_filter": None,
+        "sim_operator": 7,
+    }
+
+
+@pytest.mark.usefixtures("_no_ament")
+def test_the_scene_camera_runs_at_the_video_size_and_rate(tmp_path):
+    commands = prepare(RunOptions(out=tmp_path, isolate=False)).commands
+    sim = next(c for c in commands if c.label == "sim_robot")
+    assert sim.parameters["camera_width"] == 320
+    assert sim.parameters["camera_rate"] == 10.0
+
+
+def _undecodable(tmp_path):
+    path = tmp_path / "broken.mp4"
+    path.write_bytes(b"\x00not a video" * 64)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--episodes", "0"], "--episodes 0: the run needs at least 1 episode"),
+        (["--episodes", "-3"], "--episodes -3: the run needs at least 1 episode"),
+        (["--operator", "hand", "--video", "{tmp}/missing.mp4"], "no such file or folder"),
+        (["--operator", "hand", "--video", "{undecodable}"], "OpenCV cannot decode a frame"),
+        (["--operator", "hand", "--video", "{tmp}"], "holds no .jpg or .png image"),
+        (
+            ["--video", "{undecodable}"],
+            "--video is the hand tracker's input: it needs --operator hand",
+        ),
+        (["--camera", "0"], "--camera is the hand tracker's input"),
+    ],
+)
+def test_bad_input_is_one_error_line_and_status_2_before_anything_starts(
+    tmp_path, capsys, arguments, message
+):
+    out = tmp_path / "out"
+    words = [a.format(tmp=tmp_path, undecodable=_undecodable(tmp_path)) for a in arguments]
+    assert main([*words, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith("we_pipeline: error: ")
+    assert message in err[0]
+    assert not out.exists()  # nothing prepared, nothing started

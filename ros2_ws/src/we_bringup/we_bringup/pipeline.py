@@ -36,11 +36,16 @@ from we_bringup.errors import BringupError
 __all__ = [
     "ARGUMENTS",
     "COMMON_NODE_ARGUMENTS",
+    "MODEL_PIPELINE",
     "NAMESPACE",
     "NODES",
     "NODE_LAUNCHES",
+    "OPERATORS",
     "PIPELINE",
     "RECORDER",
+    "RESET_ORDER",
+    "SCENE_CAMERA",
+    "SIM_OPERATOR",
     "VIDEO_ARGUMENT",
     "ArgumentBinding",
     "LaunchArgument",
@@ -166,12 +171,13 @@ class NodeDescription:
 
 @dataclass(frozen=True, slots=True)
 class Pipeline:
-    """The pipeline: its namespace, launch arguments, nodes, and the node that takes the video."""
+    """The pipeline: its namespace, launch arguments, nodes, and the node that takes the video
+    (the operator: hand_tracker, or none with the model operator)."""
 
     namespace: str
     arguments: tuple[LaunchArgument, ...]
     nodes: tuple[NodeDescription, ...]
-    video_node: str
+    video_node: str | None  # None: no node takes a video (the model operator)
     video_argument: str
 
     def __post_init__(self) -> None:
@@ -186,6 +192,8 @@ class Pipeline:
                         f"{node.label} binds {binding.parameter!r} to unknown launch argument "
                         f"{binding.argument!r} (known: {', '.join(sorted(names))})"
                     )
+        if self.video_node is None:
+            return
         video = self.node(self.video_node)
         if not any(b.argument == self.video_argument for b in video.bindings):
             raise BringupError(
@@ -323,6 +331,12 @@ COMMON_NODE_ARGUMENTS = ("namespace", "params_file")
 
 _SIM_TIME = ArgumentBinding("use_sim_time", "use_sim_time", "bool")
 
+# sim_robot's scene camera as the episode video needs it (OpenCV's mp4 of we_pipeline: 320x240
+# or more, 10 fps or more); the node's own defaults (160x120 at 5 Hz) stay for other users.
+SCENE_CAMERA: Mapping[str, ParameterValue] = MappingProxyType(
+    {"camera_rate": 10.0, "camera_width": 320, "camera_height": 240}
+)
+
 NODES: tuple[NodeDescription, ...] = (
     # The clock source: it publishes /clock and stamps with the simulated time itself, so it does
     # not follow /clock (use_sim_time) like the others.
@@ -331,6 +345,7 @@ NODES: tuple[NodeDescription, ...] = (
         executable="sim_robot_node",
         name="sim_robot",
         params_file="sim_robot.yaml",
+        parameters=SCENE_CAMERA,
         bindings=(
             ArgumentBinding("gui", "gui", "bool"),
             ArgumentBinding("publish_clock", "use_sim_time", "bool"),
@@ -370,6 +385,32 @@ PIPELINE = Pipeline(
     video_node="hand_tracker",
     video_argument=VIDEO_ARGUMENT,
 )
+"""The pipeline with a person's hand as the operator (hand_tracker on a camera or a video)."""
+
+# The simulated operator (the evaluation's operator model as a node): it publishes what
+# hand_tracker publishes (human_twist, human_gripper, hand_tracked) from what the arm publishes.
+SIM_OPERATOR = NodeDescription(
+    package="sim_operator",
+    executable="sim_operator_node",
+    name="sim_operator",
+    bindings=(_SIM_TIME,),
+)
+
+MODEL_PIPELINE = Pipeline(
+    namespace=NAMESPACE,
+    arguments=ARGUMENTS,
+    nodes=(*(n for n in NODES if n.label != "hand_tracker"), SIM_OPERATOR),
+    video_node=None,
+    video_argument=VIDEO_ARGUMENT,
+)
+"""The pipeline with the simulated operator (``we_pipeline``'s default, ``--operator model``)."""
+
+OPERATORS: Mapping[str, Pipeline] = MappingProxyType({"model": MODEL_PIPELINE, "hand": PIPELINE})
+"""``we_pipeline --operator``: the pipeline of each operator."""
+
+# Nodes whose ~/reset (std_srvs/Trigger) starts the next episode, in the order the runner calls
+# them: the arm last, so the others have restarted when its new episode begins.
+RESET_ORDER = ("sim_operator", "robot_policy", "we_filter", "sim_robot")
 
 # Records every topic of the namespace plus /clock, /diagnostics and /joint_states into one
 # rosbag2 mcap bag; {bag} is the bag directory.

@@ -52,8 +52,9 @@ from typing import IO
 
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
-    PIPELINE,
+    OPERATORS,
     RECORDER,
+    RESET_ORDER,
     NodeDescription,
     ParameterValue,
     Pipeline,
@@ -84,6 +85,10 @@ SIGTERM_TIMEOUT_S = 5.0
 SIGKILL_TIMEOUT_S = 5.0
 POLL_S = 0.05
 _PR_SET_PDEATHSIG = 1
+FIRST_STATUS_TIMEOUT_S = 120.0  # PyBullet, MediaPipe and DDS discovery on a loaded 2-core machine
+RESET_TIMEOUT_S = 10.0
+# Nodes with a ``seed`` parameter (episode k uses seed + k), which --seed sets.
+SEEDED_NODES = ("sim_robot", "robot_policy", "sim_operator")
 
 
 # ---------------------------------------------------------------------- command lines
@@ -422,6 +427,7 @@ class RunOptions:
     """What ``we_pipeline`` runs (its command-line options)."""
 
     out: Path = DEFAULT_OUT
+    operator: str = "model"  # a key of we_bringup.pipeline.OPERATORS
     video: str | None = None  # a video file, image folder or camera index; None: generate one
     hands: Path | None = None  # photographs for the generated video (default: ../shared/...)
     mode: str = "we"
@@ -433,6 +439,19 @@ class RunOptions:
     overwrite: bool = False
     parameters: Mapping[str, Mapping[str, ParameterValue]] = field(default_factory=dict)
     video_seconds: float = 4.0
+    episodes: int | None = None  # stop after this many episodes ended (None: no such bound)
+    seed: int | None = None  # the first episode's seed of sim_robot, robot_policy, sim_operator
+    scene_video: bool = True  # write episodes.mp4 from sim_robot's camera
+    plots: bool = True  # draw plots/episode_<k>.png from the bag
+
+    @property
+    def pipeline(self) -> Pipeline:
+        try:
+            return OPERATORS[self.operator]
+        except KeyError as err:
+            raise BringupError(
+                f"unknown operator {self.operator!r} (one of {', '.join(OPERATORS)})"
+            ) from err
 
 
 @dataclass(frozen=True, slots=True)
@@ -444,9 +463,10 @@ class PreparedRun:
     out: Path
     bag: Path | None
     log_dir: Path
-    video_source: str
+    video_source: str | None  # what hand_tracker reads (None: no hand_tracker)
     video: object | None  # we_bringup.video.HandVideo when generated
     domain_id: int | None
+    pipeline: Pipeline | None = None
 
     @property
     def node_labels(self) -> list[str]:
@@ -475,10 +495,16 @@ def _prepare_out(options: RunOptions) -> tuple[Path, Path | None]:
 
 
 def prepare(
-    options: RunOptions, pipeline: Pipeline = PIPELINE, *, environ: Mapping[str, str] | None = None
+    options: RunOptions,
+    pipeline: Pipeline | None = None,
+    *,
+    environ: Mapping[str, str] | None = None,
 ) -> PreparedRun:
     """Resolve ``options`` into command lines and an environment (isolated unless asked not to);
-    generates the hand video when ``options.video`` is None."""
+    generates the hand video when the pipeline has a video node and ``options.video`` is None.
+    ``pipeline`` defaults to the one of ``options.operator``."""
+    if pipeline is None:
+        pipeline = options.pipeline
     env = dict(os.environ if environ is None else environ)
     domain = None
     if options.isolate:
@@ -493,17 +519,24 @@ def prepare(
         )
     out, bag = _prepare_out(options)
     video = None
-    if options.video is None:
+    source = None
+    if pipeline.video_node is None:
+        pass
+    elif options.video is None:
         from we_bringup.video import make_hand_video
 
         video = make_hand_video(out / "hand.avi", options.hands, seconds=options.video_seconds)
         source = str(video.path)
     else:
         source = options.video
+    labels = {n.label for n in pipeline.nodes}
+    seeded = {}
+    if options.seed is not None:
+        seeded = {label: {"seed": options.seed} for label in SEEDED_NODES if label in labels}
     arguments = pipeline.argument_values(
         **{
             "mode": options.mode,
-            pipeline.video_argument: source,
+            **({pipeline.video_argument: source} if source is not None else {}),
             "loop": str(options.loop).lower(),
             "gui": str(options.gui).lower(),
             "use_sim_time": str(options.use_sim_time).lower(),
@@ -514,7 +547,10 @@ def prepare(
             node,
             arguments,
             namespace=pipeline.namespace,
-            extra_parameters=options.parameters.get(node.label),
+            extra_parameters={
+                **seeded.get(node.label, {}),
+                **options.parameters.get(node.label, {}),
+            },
         )
         for node in pipeline.nodes
     ]
@@ -536,6 +572,7 @@ def prepare(
         video_source=source,
         video=video,
         domain_id=domain,
+        pipeline=pipeline,
     )
 
 
@@ -547,9 +584,7 @@ def _log_tail(path: Path, lines: int = 15) -> str:
     return "\n".join(f"    {line}" for line in text[-lines:])
 
 
-def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -> int:
-    """The whole run of ``we_pipeline``; its exit status."""
-    prepared = prepare(options)
+def _announce(prepared: PreparedRun) -> None:
     if prepared.domain_id is not None:
         print(f"{PROG}: DDS isolated: ROS_DOMAIN_ID={prepared.domain_id}, localhost only")
     if prepared.video is not None:
@@ -560,39 +595,116 @@ def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -
             f"{PROG}: hand video {prepared.video_source} from {origin}"
             + ("" if tracked is None else f" (MediaPipe tracks a hand in {tracked:.0%} of frames)")
         )
+
+
+def _reset_services(pipeline: Pipeline) -> list[str]:
+    labels = {n.label for n in pipeline.nodes}
+    ns = pipeline.namespace.rstrip("/")
+    return [f"{ns}/{label}/reset" for label in RESET_ORDER if label in labels]
+
+
+@dataclass
+class _Watch:
+    """What the run loop saw: the ended episodes and why it stopped."""
+
+    records: list = field(default_factory=list)
+    died: dict[str, int] = field(default_factory=dict)
+    error: str | None = None
+
+
+def _watch(
+    group: ProcessGroup,
+    supervisor,
+    options: RunOptions,
+    duration_s: float | None,
+    stop_flag: StopFlag,
+    services: Sequence[str],
+) -> _Watch:
+    """The run loop: progress lines, resets between episodes, until the episodes, the duration,
+    a signal, a node's death or an error ends it."""
+    from we_bringup.episodes import format_progress
+
+    watch = _Watch()
+    started = time.monotonic()
+    while not stop_flag:
+        watch.died = group.exited()
+        if watch.died:
+            return watch
+        if supervisor.error is not None:
+            watch.error = f"the episode supervisor failed: {supervisor.error}"
+            return watch
+        for record in supervisor.ended():
+            watch.records.append(record)
+            print(f"{PROG}: {format_progress(record, options.episodes, options.mode)}", flush=True)
+            if options.episodes is not None and len(watch.records) >= options.episodes:
+                return watch
+            try:
+                supervisor.reset(services, RESET_TIMEOUT_S)
+            except BringupError as err:
+                watch.error = str(err)
+                return watch
+        elapsed = time.monotonic() - started
+        if duration_s is not None and elapsed >= duration_s:
+            return watch
+        if supervisor.statuses == 0 and elapsed > FIRST_STATUS_TIMEOUT_S:
+            watch.error = f"no task_status from sim_robot in {FIRST_STATUS_TIMEOUT_S:g} s"
+            return watch
+        stop_flag.sleep(0.1)
+    return watch
+
+
+def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -> int:
+    """The whole run of ``we_pipeline``; its exit status."""
+    prepared = prepare(options)
+    _announce(prepared)
     if stop_flag:
         print(f"{PROG}: stopped before the start")
         return 0
+    pipeline = prepared.pipeline or options.pipeline
+    from we_bringup.supervisor import EpisodeSupervisor
+
+    scene_video = prepared.out / "episodes.mp4" if options.scene_video else None
+    if scene_video is not None and scene_video.exists():
+        scene_video.unlink()
+    supervisor = EpisodeSupervisor(
+        pipeline.namespace, prepared.env, mode=options.mode, video=scene_video
+    )
     labels = ", ".join(c.label for c in prepared.commands)
     print(f"{PROG}: starting {labels}; logs in {prepared.log_dir}")
     reports: list[ExitReport] = []
-    early: dict[str, int] = {}
-    with ProcessGroup(prepared.commands, env=prepared.env, log_dir=prepared.log_dir) as group:
-        try:
-            group.start()
-            started = time.monotonic()
-            pids = ", ".join(f"{label} {group.process(label).pid}" for label in group.commands)
-            print(f"{PROG}: process ids: {pids}")
-            what = f"{duration_s:g} s" if duration_s is not None else "until Ctrl-C"
-            print(f"{PROG}: running {what}")
-            while not stop_flag:
-                early = group.exited()
-                if early:
-                    break
-                if duration_s is not None and time.monotonic() - started >= duration_s:
-                    break
-                stop_flag.sleep(0.2)
-            if early:
-                print(f"{PROG}: {', '.join(early)} exited during the run: stopping the rest")
-            elif stop_flag:
-                print(f"{PROG}: {stop_flag.signal_name or 'signal'} received: stopping")
-            nodes = [label for label in prepared.node_labels]
-            print(f"{PROG}: stopping {', '.join(nodes)} (SIGINT)")
-            reports += group.stop(nodes)
-            if prepared.recorder_label is not None:
-                reports += group.stop([prepared.recorder_label])
-        finally:
-            reports += group.close()
+    watch = _Watch()
+    try:
+        with ProcessGroup(prepared.commands, env=prepared.env, log_dir=prepared.log_dir) as group:
+            try:
+                group.start()
+                pids = ", ".join(f"{label} {group.process(label).pid}" for label in group.commands)
+                print(f"{PROG}: process ids: {pids}")
+                what = [f"{options.episodes} episodes"] if options.episodes is not None else []
+                what += [f"{duration_s:g} s"] if duration_s is not None else []
+                print(f"{PROG}: running {' or '.join(what) or 'until Ctrl-C'} ({options.mode})")
+                watch = _watch(
+                    group, supervisor, options, duration_s, stop_flag, _reset_services(pipeline)
+                )
+                if watch.died:
+                    for label, code in watch.died.items():
+                        print(
+                            f"{PROG}: error: {label} died during the run ({_status_text(code)}); "
+                            "stopping the rest, the bag so far is kept",
+                            file=sys.stderr,
+                        )
+                elif watch.error is not None:
+                    print(f"{PROG}: error: {watch.error}; stopping", file=sys.stderr)
+                elif stop_flag:
+                    print(f"{PROG}: {stop_flag.signal_name or 'signal'} received: stopping")
+                nodes = list(prepared.node_labels)
+                print(f"{PROG}: stopping {', '.join(nodes)} (SIGINT)")
+                reports += group.stop(nodes)
+                if prepared.recorder_label is not None:
+                    reports += group.stop([prepared.recorder_label])
+            finally:
+                reports += group.close()
+    finally:
+        supervisor.close()
     print(f"{PROG}: exit statuses")
     for report in reports:
         print(f"  {report.describe()}")
@@ -602,13 +714,58 @@ def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -
             f"{PROG}: last lines of {group.log_path(report.label)}:\n"
             f"{_log_tail(group.log_path(report.label))}"
         )
-    status = 1 if failed or early else 0
+    status = 1 if failed or watch.died or watch.error else 0
+    outputs: dict[str, object] = {}
+    if supervisor.video is not None and supervisor.video.frames_written:
+        outputs["video"] = str(supervisor.video.path)
+        print(
+            f"{PROG}: video of {supervisor.video.episodes_written} episode(s), "
+            f"{supervisor.video.frames_written} frames: {supervisor.video.path}"
+        )
     if prepared.bag is not None:
-        status = max(status, _summarize(prepared.bag, prepared.out / "summary.json", reports))
+        if options.plots and watch.records:
+            outputs["plots"] = _plot(prepared.bag, prepared.out / "plots", pipeline.namespace)
+        status = max(
+            status,
+            _summarize(
+                prepared.bag,
+                prepared.out / "summary.json",
+                reports,
+                records=watch.records,
+                extra={"outputs": outputs, "mode": options.mode, "operator": options.operator},
+            ),
+        )
     return status
 
 
-def _summarize(bag: Path, json_path: Path | None, reports: Sequence[ExitReport] = ()) -> int:
+def _status_text(code: int) -> str:
+    if code < 0:
+        return f"killed by {signal.Signals(-code).name}"
+    return f"exit status {code}"
+
+
+def _plot(bag: Path, folder: Path, namespace: str) -> list[str]:
+    from we_bringup.episode_plot import plot_episodes
+
+    try:
+        paths = plot_episodes(bag, folder, namespace)
+    except BringupError as err:
+        print(f"{PROG}: warning: no episode plot: {err}", file=sys.stderr)
+        return []
+    for path in paths:
+        print(f"{PROG}: episode plot {path}")
+    return [str(p) for p in paths]
+
+
+def _summarize(
+    bag: Path,
+    json_path: Path | None,
+    reports: Sequence[ExitReport] = (),
+    *,
+    records: Sequence = (),
+    extra: Mapping[str, object] | None = None,
+) -> int:
+    from we_bringup.episodes import episode_entries
     from we_bringup.summary import format_summary, summarize_bag
 
     try:
@@ -619,6 +776,8 @@ def _summarize(bag: Path, json_path: Path | None, reports: Sequence[ExitReport] 
     print(format_summary(summary))
     if json_path is not None:
         data = summary.to_dict()
+        data["task_status"] = data.pop("episodes")
+        data["episodes"] = episode_entries(summary.episodes, records)
         data["processes"] = [
             {
                 "label": r.label,
@@ -628,6 +787,7 @@ def _summarize(bag: Path, json_path: Path | None, reports: Sequence[ExitReport] 
             }
             for r in reports
         ]
+        data.update(extra or {})
         json_path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
         print(f"{PROG}: summary written to {json_path}")
     return 0
@@ -664,32 +824,71 @@ def _positive(text: str) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from err
+    return value
+
+
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog=PROG,
         description=(
-            "Run the WE-Filter pipeline (hand_tracker, robot_policy, we_filter, sim_robot in "
-            "/teleop) as separate processes, record every topic into a rosbag2 bag, stop them "
-            "cleanly and print a summary."
+            "Run the WE-Filter pipeline (an operator: the simulated one or hand_tracker; "
+            "robot_policy, we_filter, sim_robot in /teleop) as separate processes, episode after "
+            "episode, record every topic into a rosbag2 bag, stop them cleanly and print a "
+            "summary, a video and plots of the episodes."
         ),
+    )
+    parser.add_argument(
+        "--operator",
+        choices=tuple(OPERATORS),
+        default="model",
+        help="model: the simulated operator node (default); hand: hand_tracker on --video, "
+        "--camera, or a video generated from the hand photographs",
+    )
+    parser.add_argument(
+        "--episodes",
+        type=_positive_int,
+        default=None,
+        help="stop after N episodes have ended (the nodes reset between episodes, each episode "
+        "with the next seed)",
     )
     parser.add_argument(
         "--duration", type=_positive, default=None, help="seconds to run (default: until Ctrl-C)"
     )
     parser.add_argument(
+        "--seed",
+        type=_positive_int,
+        default=None,
+        help="seed of the first episode of sim_robot, robot_policy and sim_operator (episode k "
+        "uses seed + k; default: their parameter files')",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=DEFAULT_OUT,
-        help=f"output directory: bag/, logs/, hand.avi, summary.json (default {DEFAULT_OUT})",
+        help=f"output directory: bag/, logs/, episodes.mp4, plots/, summary.json (default "
+        f"{DEFAULT_OUT})",
     )
     parser.add_argument(
         "--overwrite", action="store_true", help="replace the bag and logs of an earlier run"
     )
-    parser.add_argument(
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
         "--video",
         default=None,
-        help="hand input: a video file, an image folder or a camera index "
+        help="hand input (--operator hand): a video file or an image folder "
         "(default: a video generated from the hand photographs)",
+    )
+    source.add_argument(
+        "--camera",
+        type=_positive_int,
+        default=None,
+        metavar="INDEX",
+        help="hand input (--operator hand): the webcam of this device index",
     )
     parser.add_argument(
         "--hands",
@@ -719,6 +918,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--no-record", dest="record", action="store_false", help="no bag")
     parser.add_argument(
+        "--no-scene-video",
+        dest="scene_video",
+        action="store_false",
+        help="no episodes.mp4 from sim_robot's camera",
+    )
+    parser.add_argument(
         "--no-isolate",
         dest="isolate",
         action="store_false",
@@ -735,16 +940,63 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def check_video(source: str) -> None:
+    """A ``--video`` that hand_tracker can read: an image folder with an image, or a file OpenCV
+    decodes a frame of; else :class:`BringupError` naming it."""
+    path = Path(source)
+    if path.is_dir():
+        from we_bringup.video import IMAGE_SUFFIXES
+
+        if not any(p.suffix.lower() in IMAGE_SUFFIXES for p in path.iterdir()):
+            raise BringupError(f"--video {source!r}: the folder holds no .jpg or .png image")
+        return
+    if not path.is_file():
+        raise BringupError(f"--video {source!r}: no such file or folder")
+    import cv2
+
+    capture = cv2.VideoCapture(str(path))
+    try:
+        ok = capture.isOpened() and capture.read()[0]
+    finally:
+        capture.release()
+    if not ok:
+        raise BringupError(f"--video {source!r}: OpenCV cannot decode a frame of it")
+
+
+def _usage_problem(args: argparse.Namespace) -> str | None:
+    """Why the arguments cannot run (one line), checked before anything starts; else None."""
+    if args.episodes is not None and args.episodes < 1:
+        return f"--episodes {args.episodes}: the run needs at least 1 episode"
+    if args.seed is not None and args.seed < 0:
+        return f"--seed {args.seed}: a seed is >= 0"
+    if args.camera is not None and args.camera < 0:
+        return f"--camera {args.camera}: a device index is >= 0"
+    if args.operator != "hand" and (args.video is not None or args.camera is not None):
+        given = "--video" if args.video is not None else "--camera"
+        return f"{given} is the hand tracker's input: it needs --operator hand"
+    if args.video is not None and not args.video.strip().isdigit():
+        try:
+            check_video(args.video)
+        except BringupError as err:
+            return str(err)
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     if args.summarize is not None:
         return _summarize(args.summarize, None)
+    problem = _usage_problem(args)
+    if problem is not None:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
     parameters: dict[str, dict[str, ParameterValue]] = {}
     for node, name, value in args.param:
         parameters.setdefault(node, {})[name] = value
     options = RunOptions(
         out=args.out,
-        video=args.video,
+        operator=args.operator,
+        video=str(args.camera) if args.camera is not None else args.video,
         hands=args.hands,
         mode=args.mode,
         loop=args.loop,
@@ -754,6 +1006,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         isolate=args.isolate,
         overwrite=args.overwrite,
         parameters=parameters,
+        episodes=args.episodes,
+        seed=args.seed,
+        scene_video=args.scene_video,
     )
     stop_flag = StopFlag.install()
     try:
