@@ -29,7 +29,7 @@ def _all_launch_files(workspace) -> list[tuple[object, Path]]:
 
 def test_the_pipeline_launch_files_exist(workspace):
     assert (workspace.package("we_bringup").path / "launch" / "teleop_sim.launch.py").is_file()
-    assert (workspace.package("we_bringup").path / "launch" / "replay.launch.py").is_file()
+    assert (workspace.package("we_bags").path / "launch" / "replay.launch.py").is_file()
 
 
 def test_every_launch_file_defines_generate_launch_description(workspace):

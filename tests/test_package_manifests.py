@@ -12,9 +12,9 @@ A declared key outside :data:`KNOWN_KEYS` (the keys of ros/rosdistro for Ubuntu 
 project uses, and the project's packages) is a typo or a key that does not exist.
 
 The data flow (:data:`PROJECT_DEPENDENCIES`): we_common is the base and depends on no project
-package; hand_tracker, robot_policy, sim_robot and we_filter depend on we_common alone;
-we_evaluation and we_bringup sit on top (neither depends on the other). No package imports another
-package's `*_node` module.
+package; hand_tracker, robot_policy, sim_robot and we_filter depend on we_common alone; we_bags
+(bags and the offline replay) sits on we_filter; we_evaluation and we_bringup sit on top (neither
+depends on the other). No package imports another package's `*_node` module.
 
 Each rule is a function returning its problems, run on every package of ros2_ws/src (the
 `package_name` argument, from tests/conftest.py) and, to show that it finds a violation, on
@@ -96,6 +96,8 @@ NODE_PACKAGE_DEPENDENCIES = frozenset({"we_common"})
 PROJECT_DEPENDENCIES: dict[str, frozenset[str]] = {
     "we_common": frozenset(),
     "we_filter": NODE_PACKAGE_DEPENDENCIES,
+    # Bags and the offline replay, above the filter whose session the replay runs.
+    "we_bags": frozenset({"we_common", "we_filter"}),
     "hand_tracker": NODE_PACKAGE_DEPENDENCIES,
     # The simulated operator: at the hand tracker's level of the data flow, a stand-in for it.
     "sim_operator": NODE_PACKAGE_DEPENDENCIES,
@@ -103,10 +105,10 @@ PROJECT_DEPENDENCIES: dict[str, frozenset[str]] = {
     "sim_robot": NODE_PACKAGE_DEPENDENCIES,
     # The evaluation drives the sessions the nodes run (the hand tracker's for its noise).
     "we_evaluation": frozenset(
-        {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
+        {"we_common", "we_filter", "we_bags", "hand_tracker", "robot_policy", "sim_robot"}
     ),
     "we_bringup": frozenset(
-        {"we_common", "we_filter", "hand_tracker", "robot_policy", "sim_robot"}
+        {"we_common", "we_filter", "we_bags", "hand_tracker", "robot_policy", "sim_robot"}
     ),
 }
 # The simulated operator sits beside the hand tracker: the evaluation and the bringup may use it.

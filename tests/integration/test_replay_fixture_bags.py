@@ -19,8 +19,8 @@ from mcap.reader import make_reader
 from mcap.records import Chunk, DataEnd, Footer
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
-from we_filter.bag_integrity import scan_mcap
-from we_filter.bag_io import (
+from we_bags.bag_integrity import scan_mcap
+from we_bags.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
@@ -28,9 +28,9 @@ from we_filter.bag_io import (
     TWIST_STAMPED,
     read_bag,
 )
+from we_bags.replay import main
 from we_filter.factory import make_filter
 from we_filter.messages import twist_from_msg, twist_from_twist_stamped
-from we_filter.replay import main
 from we_filter.stamped import NS_PER_S, stamp_to_ns
 
 _GENERATOR = Path(__file__).resolve().parents[1] / "fixtures" / "make_fixture_bags.py"

@@ -44,9 +44,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from we_bags.bag_io import FLOAT64, TWIST_STAMPED, read_bag
+from we_bags.replay import main as replay_main
 from we_bringup.runner import ProcessCommand, ProcessGroup
-from we_filter.bag_io import FLOAT64, TWIST_STAMPED, read_bag
-from we_filter.replay import main as replay_main
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 PARAMS_FILE = REPO_ROOT / "ros2_ws" / "src" / "we_bringup" / "config" / "we_filter.yaml"

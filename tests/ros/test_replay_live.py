@@ -42,7 +42,7 @@ from launch import LaunchDescription  # noqa: E402
 from launch.actions import IncludeLaunchDescription  # noqa: E402
 from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from we_filter.bag_io import FLOAT64, TWIST_STAMPED, read_bag  # noqa: E402
+from we_bags.bag_io import FLOAT64, TWIST_STAMPED, read_bag  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = "nominal_mcap"
@@ -86,9 +86,9 @@ def generate_test_description():
     )
     bag, offline, live = work / FIXTURE, work / "offline", work / "live"
     subprocess.run(
-        ["ros2", "run", "we_filter", "we_filter_replay", str(bag), str(offline)], check=True
+        ["ros2", "run", "we_bags", "we_filter_replay", str(bag), str(offline)], check=True
     )
-    replay_launch = Path(get_package_share_directory("we_bringup")) / "launch" / "replay.launch.py"
+    replay_launch = Path(get_package_share_directory("we_bags")) / "launch" / "replay.launch.py"
     description = LaunchDescription(
         [
             IncludeLaunchDescription(

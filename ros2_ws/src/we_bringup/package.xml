@@ -12,9 +12,13 @@
        executables of all four node packages -->
   <exec_depend>we_common</exec_depend>
   <exec_depend>we_filter</exec_depend>
+  <!-- bag reading and writing: the recorder, the player, the summary -->
+  <exec_depend>we_bags</exec_depend>
   <exec_depend>hand_tracker</exec_depend>
   <exec_depend>robot_policy</exec_depend>
   <exec_depend>sim_robot</exec_depend>
+  <!-- we_pipeline's default operator (sim_operator_node) -->
+  <exec_depend>sim_operator</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- the recorder and the player import the message classes of what they move on demand -->
@@ -24,23 +28,25 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <!-- the episode supervisor calls the nodes' ~/reset (std_srvs/Trigger) -->
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <!-- we_pipeline's episode plots (we_bringup.episode_plot) -->
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- A pip-backed rosdep key; the version is pinned in requirements.txt. -->
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <!-- launch/: teleop_sim.launch.py, one launch file per node (we_bringup.launching), and
-       replay.launch.py, which runs ros2 bag play and ros2 bag record (mcap) -->
+  <!-- launch/: teleop_sim.launch.py and one launch file per node (we_bringup.launching);
+       replay.launch.py is we_bags' -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>
-  <exec_depend>ros2bag</exec_depend>
-  <exec_depend>rosbag2_storage_mcap</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>tf2_msgs</test_depend>
-  <!-- tests/ros: launch_testing of teleop_sim.launch.py and replay.launch.py in the ROS 2 image -->
+  <!-- tests/ros: launch_testing of teleop_sim.launch.py and we_bags' replay.launch.py in the ROS 2 image -->
   <test_depend>launch_testing</test_depend>
 
   <export>

@@ -11,6 +11,7 @@
        the hand tracker (tracker_noise measures its noise on the hand photographs). -->
   <exec_depend>we_common</exec_depend>
   <exec_depend>we_filter</exec_depend>
+  <exec_depend>we_bags</exec_depend>
   <exec_depend>robot_policy</exec_depend>
   <exec_depend>sim_robot</exec_depend>
   <exec_depend>hand_tracker</exec_depend>

@@ -3,14 +3,10 @@
 <package format="3">
   <name>we_filter</name>
   <version>0.1.0</version>
-  <description>WE-Filter (work-energy) shared-control filter, its baselines, its ROS 2 node and the offline rosbag replay.</description>
+  <description>WE-Filter (work-energy) shared-control filter, its baselines, its session and its ROS 2 node (bags and the offline replay: we_bags).</description>
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- A pip-backed rosdep key; the version is pinned in requirements.txt (`make setup`, and the
-       pip step of docker/Dockerfile, which skips the key in rosdep): rosbags==0.10.9, with which
-       we_filter.bag_io and we_filter_replay read and write bags without ROS. -->
-  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <!-- we_filter.messages imports the message classes of the node's topics by name -->
   <exec_depend>builtin_interfaces</exec_depend>
@@ -23,7 +19,6 @@
   <!-- Only for the we_numeric mode (we_filter.numeric, the numerical solution of the filter's
        problem), which imports scipy lazily: the other modes never load it. -->
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <!-- we_common: parameters, interfaces, geometry, node_main; in the tests, the rclpy fixtures -->
   <exec_depend>we_common</exec_depend>
 

@@ -6,7 +6,6 @@ setup(
     entry_points={
         "console_scripts": [
             "we_filter_node = we_filter.we_filter_node:main",
-            "we_filter_replay = we_filter.replay:main",
         ],
     },
 )

@@ -1,4 +1,4 @@
-"""we_bag_play on real rclpy: a bag written with we_filter.bag_io, played by the player process
+"""we_bag_play on real rclpy: a bag written with we_bags.bag_io, played by the player process
 into subscribers of this test, and the player's refusals of bad input.
 
 Timing tolerance: each message must arrive within ``TIMING_TOLERANCE_S`` (0.15 s) of its
@@ -20,7 +20,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
-from we_filter.bag_io import (
+from we_bags.bag_io import (
     FLOAT64,
     TWIST_STAMPED,
     TYPESTORE,

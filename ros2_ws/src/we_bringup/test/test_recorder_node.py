@@ -17,9 +17,9 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.qos import qos_profile_sensor_data
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64, String
+from we_bags.bag_io import BagWriter, bag_topics, read_bag
 from we_bringup import recorder_node
 from we_bringup.recorder_node import RecorderNode
-from we_filter.bag_io import BagWriter, bag_topics, read_bag
 
 TWIST = "geometry_msgs/msg/TwistStamped"
 FLOAT64 = "std_msgs/msg/Float64"

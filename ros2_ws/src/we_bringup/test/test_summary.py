@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from we_bags.bag_io import TWIST_STAMPED, TYPESTORE, BagWriter, twist_stamped_msg
 from we_bringup.errors import BringupError
 from we_bringup.runner import main
 from we_bringup.summary import (
@@ -16,7 +17,6 @@ from we_bringup.summary import (
     pair_outputs_with_inputs,
     summarize_bag,
 )
-from we_filter.bag_io import TWIST_STAMPED, TYPESTORE, BagWriter, twist_stamped_msg
 from we_filter.stamped import StampedTwist
 
 MS = 1_000_000

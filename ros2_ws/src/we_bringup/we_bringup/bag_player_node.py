@@ -41,7 +41,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
-from we_filter.bag_io import BagRecord, bag_topics, read_bag
+from we_bags.bag_io import BagRecord, bag_topics, read_bag
 from we_filter.errors import WEFilterError
 
 from we_bringup.errors import BringupError

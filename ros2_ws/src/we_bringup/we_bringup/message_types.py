@@ -2,7 +2,7 @@
 
 A recorder and a player move CDR bytes and never deserialise them, but rclpy still wants the
 generated Python class of a topic's type to create the subscription or publisher, and a bag needs
-the type's definition, which comes from the Jazzy typestore of ``we_filter.bag_io``. This module
+the type's definition, which comes from the Jazzy typestore of ``we_bags.bag_io``. This module
 imports message packages on demand (no rclpy), so a type from a package that is not installed is
 a refusal with a reason, never a crash.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 from functools import cache
 
-from we_filter.bag_io import TYPESTORE
+from we_bags.bag_io import TYPESTORE
 
 from we_bringup.errors import BringupError
 

@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
-from we_filter.bag_io import BagWriter
+from we_bags.bag_io import BagWriter
 from we_filter.errors import WEFilterError
 
 from we_bringup.errors import BringupError

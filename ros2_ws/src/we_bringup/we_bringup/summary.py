@@ -41,7 +41,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from we_filter.bag_io import bag_topics, read_bag
+from we_bags.bag_io import bag_topics, read_bag
 from we_filter.errors import WEFilterError
 from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
 

@@ -135,7 +135,7 @@ def test_whole_action_bag_has_one_debug_message_per_tick_and_the_sessions_diagno
 def test_replaying_the_bag_through_the_filter_gives_the_recorded_commands(
     tmp_path, we_episode, limiter
 ):
-    from we_filter.replay import ReplayOptions, replay
+    from we_bags.replay import ReplayOptions, replay
 
     # Table I's episodes run the filter without the node's output limiter (on by default in the
     # node and the replay); --limiter episodes run it at the node's defaults.

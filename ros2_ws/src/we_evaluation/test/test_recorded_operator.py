@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from sim_operator.operator import OperatorObservation
+from we_bags.bag_io import FLOAT64, TWIST_STAMPED, BagWriter, float64_msg, twist_stamped_msg
 from we_evaluation.episode import EpisodeSettings, EpisodeSpec, run_episode
 from we_evaluation.errors import EvaluationError
 from we_evaluation.recorded_operator import HOLD_AFTER_END, RecordedOperator
-from we_filter.bag_io import FLOAT64, TWIST_STAMPED, BagWriter, float64_msg, twist_stamped_msg
 from we_filter.stamped import StampedTwist
 
 ORIGIN_NS = 5_000_000_000  # the recording's clock: any origin, episode time 0 = first twist

@@ -1,10 +1,10 @@
 """One recorded episode as a rosbag2 (mcap) bag with the topics of the ROS pipeline.
 
-Written through :mod:`we_filter.bag_io` (Jazzy typestore, atomic writer), under the names the
+Written through :mod:`we_bags.bag_io` (Jazzy typestore, atomic writer), under the names the
 nodes use (:mod:`we_common.interfaces`, namespace ``DEFAULT_NAMESPACE`` = ``/teleop``), so the bag
 opens in Foxglove or PlotJuggler and replays with ``ros2 bag play`` (with ``--clock`` or the
 recorded ``/clock``). The messages are the nodes' own conversions built from the typestore's
-classes: the filter side by :mod:`we_filter.bag_io`, the simulator side by
+classes: the filter side by :mod:`we_bags.bag_io`, the simulator side by
 :class:`sim_robot.messages.MessageBuilder` (frames ``BASE_FRAME`` and ``SIM_CAMERA_FRAME``).
 Stamps and log times are simulated time plus :data:`TIME_ORIGIN` (1 s): the nodes stamp with
 ``use_sim_time``, and the origin keeps every message off time 0, where the rosbags mcap reader
@@ -29,6 +29,14 @@ import numpy as np
 from sim_robot.errors import SimRobotError
 from sim_robot.messages import OUTPUT_TYPES as SIM_OUTPUT_TYPES
 from sim_robot.messages import MessageBuilder as SimMessageBuilder
+from we_bags.bag_io import (
+    TYPESTORE,
+    BagWriter,
+    debug_msg,
+    diagnostics_msg,
+    float64_msg,
+    twist_stamped_msg,
+)
 from we_common.interfaces import (
     BASE_FRAME,
     CAMERA_IMAGE,
@@ -46,14 +54,6 @@ from we_common.interfaces import (
     ROBOT_GRIPPER,
     ROBOT_TWIST,
     TASK_STATUS,
-)
-from we_filter.bag_io import (
-    TYPESTORE,
-    BagWriter,
-    debug_msg,
-    diagnostics_msg,
-    float64_msg,
-    twist_stamped_msg,
 )
 from we_filter.errors import WEFilterError
 from we_filter.messages import OUTPUT_TYPES as FILTER_OUTPUT_TYPES

@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 from sim_operator.operator import OperatorObservation
 from sim_robot.config import BASE_FRAME
-from we_filter.bag_io import FLOAT64, TWIST, TWIST_STAMPED, bag_topics, read_bag
+from we_bags.bag_io import FLOAT64, TWIST, TWIST_STAMPED, bag_topics, read_bag
 from we_filter.errors import WEFilterError
 from we_filter.stamped import NS_PER_S, stamp_to_ns
 

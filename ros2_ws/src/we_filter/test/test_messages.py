@@ -10,7 +10,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from std_msgs.msg import Float64, Float64MultiArray
 from we_common import interfaces
-from we_filter.bag_io import TYPESTORE
 from we_filter.errors import WEFilterError
 from we_filter.messages import (
     FLOAT64,
@@ -29,7 +28,6 @@ S = 1_000_000_000
 VEC = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
 BUILDERS = {
     "rclpy": MessageBuilder.for_rclpy(),
-    "typestore": MessageBuilder.for_typestore(TYPESTORE),
 }
 
 

@@ -6,7 +6,7 @@ Plain data to messages. :class:`MessageBuilder` turns the session's plain data
 messages of either provider of the message classes:
 
 * :meth:`MessageBuilder.for_rclpy`: rclpy's generated classes (``we_filter_node``);
-* :meth:`MessageBuilder.for_typestore`: a rosbags typestore's (``we_filter.bag_io``, whose module
+* :meth:`MessageBuilder.for_typestore`: a rosbags typestore's (``we_bags.bag_io``, whose module
   functions ``twist_stamped_msg`` etc. are the Jazzy typestore's builder, the replay and the
   evaluation's bags).
 

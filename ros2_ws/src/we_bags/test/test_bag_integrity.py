@@ -7,9 +7,9 @@ import struct
 
 import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
-from we_filter.bag_integrity import scan_mcap, scan_sqlite3, seal_mcap
-from we_filter.bag_io import FLOAT64, TYPESTORE, BagWriter, float64_msg
-from we_filter.errors import WEFilterError
+from we_bags.bag_integrity import scan_mcap, scan_sqlite3, seal_mcap
+from we_bags.bag_io import FLOAT64, TYPESTORE, BagWriter, float64_msg
+from we_bags.errors import WEBagsError
 
 S = 1_000_000_000
 TOPICS = {"/a": FLOAT64, "/b": FLOAT64}
@@ -97,7 +97,7 @@ def test_every_single_byte_flip_of_a_sealed_file_is_detected(tmp_path):
         flipped(copy, at)
         try:
             scan_mcap(copy)
-        except WEFilterError:
+        except WEBagsError:
             continue
         undetected.append(at)
     assert undetected == []
@@ -107,9 +107,7 @@ def test_a_flipped_byte_in_a_chunk_names_the_chunk_crc_and_its_offset(tmp_path):
     path = mcap_file(bagwriter_bag(tmp_path / "bag"))
     at, length = first_chunk(path.read_bytes())
     flipped(path, at + 9 + length - 3)  # inside the last message's data
-    with pytest.raises(
-        WEFilterError, match=rf"corrupt: at byte {at}: chunk CRC is 0x[0-9a-f]{{8}}"
-    ):
+    with pytest.raises(WEBagsError, match=rf"corrupt: at byte {at}: chunk CRC is 0x[0-9a-f]{{8}}"):
         scan_mcap(path)
 
 
@@ -123,7 +121,7 @@ def test_a_message_moved_to_another_channel_contradicts_the_message_index(tmp_pa
     channel = struct.unpack_from("<H", data, inner + 9)[0]
     struct.pack_into("<H", data, inner + 9, 3 - channel)  # /a (1) <-> /b (2)
     path.write_bytes(bytes(data))
-    with pytest.raises(WEFilterError, match="its message index lists"):
+    with pytest.raises(WEBagsError, match="its message index lists"):
         scan_mcap(path)
 
 
@@ -164,7 +162,7 @@ def test_statistics_that_disagree_with_the_file_are_refused(
 ):
     path = mcap_file(rosbags_bag(tmp_path / "bag", [k * S for k in range(1, 31)]))
     _with_statistics(path, total, chunks, per_channel)
-    with pytest.raises(WEFilterError, match=match):
+    with pytest.raises(WEBagsError, match=match):
         scan_mcap(path)
 
 
@@ -176,7 +174,7 @@ def test_statistics_that_disagree_with_the_file_are_refused(
 def test_a_damaged_file_is_refused_by_name(tmp_path, cut, match):
     path = mcap_file(bagwriter_bag(tmp_path / "bag"))
     path.write_bytes(cut(path.read_bytes()))
-    with pytest.raises(WEFilterError, match=rf"mcap file '{path}' is corrupt: .*({match})"):
+    with pytest.raises(WEBagsError, match=rf"mcap file '{path}' is corrupt: .*({match})"):
         scan_mcap(path)
 
 
@@ -191,7 +189,7 @@ def test_sqlite3_scan_counts_topics_and_says_what_it_cannot_check(tmp_path):
 def test_sqlite3_scan_refuses_a_file_that_is_no_database(tmp_path):
     path = tmp_path / "x.db3"
     path.write_bytes(b"not a database" * 100)
-    with pytest.raises(WEFilterError, match=r"sqlite3 file .* is unreadable"):
+    with pytest.raises(WEBagsError, match=r"sqlite3 file .* is unreadable"):
         scan_sqlite3(path)
 
 
@@ -201,5 +199,5 @@ def test_sqlite3_scan_refuses_messages_of_no_topic(tmp_path):
     with sqlite3.connect(db) as con:
         con.execute("UPDATE messages SET topic_id = 99 WHERE id = 1")
     con.close()
-    with pytest.raises(WEFilterError, match="1 message.s. of no topic"):
+    with pytest.raises(WEBagsError, match="1 message.s. of no topic"):
         scan_sqlite3(db)

@@ -18,7 +18,7 @@ written, stamped with the recorded time, into a new rosbag2 mcap bag with Jazzy 
 are checked as the node checks them (exact types: ``1.0`` for a double); remapping follows ROS
 rules (``__ns:=``, ``__node:=``, ``[node:]FROM:=TO`` on expanded names).
 
-Before anything is written the input bag is verified (:func:`~we_filter.bag_io.verify_bag`: the
+Before anything is written the input bag is verified (:func:`~we_bags.bag_io.verify_bag`: the
 storage's own CRCs and counts against metadata.yaml), and after the last message the number of
 messages read must equal metadata.yaml's: a bag that reads incomplete is refused, never replayed
 in part. A replay in which a channel with human input made no filter step (every input refused,
@@ -68,8 +68,14 @@ from we_common.interfaces import (
     ROBOT_GRIPPER,
     ROBOT_TWIST,
 )
+from we_filter.errors import WEFilterError
+from we_filter.messages import NODE_NAME, OUTPUT_TYPES, input_types, reader
+from we_filter.numeric import NumericStats
+from we_filter.parameters import SessionConfig
+from we_filter.session import FilterSession, SessionOutput, status_name
+from we_filter.stamped import NS_PER_S
 
-from we_filter.bag_io import (
+from we_bags.bag_io import (
     LATEST_STAMP_NS,
     BagIntegrity,
     BagWriter,
@@ -80,12 +86,7 @@ from we_filter.bag_io import (
     twist_stamped_msg,
     verify_bag,
 )
-from we_filter.errors import WEFilterError
-from we_filter.messages import NODE_NAME, OUTPUT_TYPES, input_types, reader
-from we_filter.numeric import NumericStats
-from we_filter.parameters import SessionConfig
-from we_filter.session import FilterSession, SessionOutput, status_name
-from we_filter.stamped import NS_PER_S
+from we_bags.errors import WEBagsError
 
 __all__ = [
     "DEFAULT_NAMESPACE",
@@ -160,7 +161,7 @@ def _parse_value(name: str, text: str) -> Any:
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        raise WEFilterError(f"parameter {name!r}: cannot parse value {text!r}: {err}") from err
+        raise WEBagsError(f"parameter {name!r}: cannot parse value {text!r}: {err}") from err
     if value is None:
         return ""
     if isinstance(value, str) and _FLOAT.fullmatch(value):
@@ -172,7 +173,7 @@ def _params_file(path: str, node_fqn: str, node_name: str) -> dict[str, Any]:
     try:
         doc = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as err:
-        raise WEFilterError(f"cannot read parameter file {path!r}: {err}") from err
+        raise WEBagsError(f"cannot read parameter file {path!r}: {err}") from err
     values: dict[str, Any] = {}
     wanted = {"/**", node_fqn, node_fqn.lstrip("/"), node_name, f"/**/{node_name}"}
 
@@ -267,7 +268,7 @@ class ReplayResult:
     solver: NumericStats | None = None
 
 
-class _NothingFilteredError(WEFilterError):
+class _NothingFilteredError(WEBagsError):
     """The replay ran, but a channel with human input made no filter step: exit status 3."""
 
 
@@ -366,7 +367,7 @@ def _check_stamp(topic: str, log_time_ns: int) -> None:
     if log_time_ns <= LATEST_STAMP_NS:
         return
     when = datetime.datetime.fromtimestamp(log_time_ns // NS_PER_S, datetime.UTC)
-    raise WEFilterError(
+    raise WEBagsError(
         f"{topic} message at log time {log_time_ns / NS_PER_S:.3f} s ({when:%Y-%m-%dT%H:%M:%SZ}) "
         "is after 2038-01-19T03:14:07Z: a ROS 2 stamp (int32 seconds) cannot hold the outputs' "
         "stamps"
@@ -374,7 +375,8 @@ def _check_stamp(topic: str, log_time_ns: int) -> None:
 
 
 def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> ReplayResult:
-    """Run the replay described by ``opts``; raises :class:`WEFilterError` on any refusal."""
+    """Run the replay described by ``opts``; raises :class:`~we_bags.errors.WEBagsError` (or
+    :class:`~we_filter.errors.WEFilterError` for a parameter the session refuses) on any refusal."""
     config = _config(opts.parameters)
     session = FilterSession(config)
     # Each input topic is the session's input of that name (as in the node).
@@ -382,10 +384,10 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
     topic_of = {role: opts.resolve(role) for role in inputs}
     role_of = {topic: role for role, topic in topic_of.items()}
     if len(role_of) != len(topic_of):
-        raise WEFilterError(f"remapping sends two inputs to one topic: {topic_of}")
+        raise WEBagsError(f"remapping sends two inputs to one topic: {topic_of}")
     out = {name: opts.resolve(name) for name in OUTPUT_TYPES}
     if set(out.values()) & set(role_of):
-        raise WEFilterError(f"an output topic is remapped onto an input topic: {out}")
+        raise WEBagsError(f"an output topic is remapped onto an input topic: {out}")
     integrity = verify_bag(opts.input_bag)
     records = read_bag(
         opts.input_bag,

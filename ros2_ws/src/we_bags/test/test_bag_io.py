@@ -10,7 +10,7 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter
-from we_filter.bag_io import (
+from we_bags.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
@@ -29,7 +29,7 @@ from we_filter.bag_io import (
     twist_stamped_msg,
     verify_bag,
 )
-from we_filter.errors import WEFilterError
+from we_bags.errors import WEBagsError
 from we_filter.messages import scalar_from_float64, twist_from_msg, twist_from_twist_stamped
 from we_filter.parameters import SessionConfig
 from we_filter.session import FilterSession
@@ -125,18 +125,18 @@ def test_written_bag_declares_jazzy_types_and_hashes(tmp_path):
 
 def test_read_bag_refuses_a_topic_of_the_wrong_type(tmp_path):
     path = write_bag(tmp_path / "bag", [], topics={"/a": TWIST})
-    with pytest.raises(WEFilterError, match="'/a'.*geometry_msgs/msg/Twist, expected"):
+    with pytest.raises(WEBagsError, match="'/a'.*geometry_msgs/msg/Twist, expected"):
         list(read_bag(path, {"/a": TWIST_STAMPED}))
 
 
 def test_read_bag_refuses_a_missing_required_topic(tmp_path):
     path = write_bag(tmp_path / "bag", [])
-    with pytest.raises(WEFilterError, match="lacks topic.*/c"):
+    with pytest.raises(WEBagsError, match="lacks topic.*/c"):
         list(read_bag(path, {"/c": TWIST_STAMPED}, required=["/c"]))
 
 
 def test_read_bag_refuses_a_missing_bag(tmp_path):
-    with pytest.raises(WEFilterError, match="does not exist"):
+    with pytest.raises(WEBagsError, match="does not exist"):
         list(read_bag(tmp_path / "nope", {}))
 
 
@@ -145,13 +145,13 @@ def test_read_bag_refuses_a_corrupt_bag(tmp_path):
     path = write_bag(tmp_path / "bag", records)
     data_file = next(path.glob("*.mcap"))
     data_file.write_bytes(data_file.read_bytes()[:200])
-    with pytest.raises(WEFilterError, match="bag"):
+    with pytest.raises(WEBagsError, match="bag"):
         list(read_bag(path, {"/b": FLOAT64}))
 
 
 def test_read_bag_refuses_a_directory_without_metadata(tmp_path):
     (tmp_path / "bag").mkdir()
-    with pytest.raises(WEFilterError, match="cannot open bag"):
+    with pytest.raises(WEBagsError, match="cannot open bag"):
         list(read_bag(tmp_path / "bag", {}))
 
 
@@ -171,13 +171,13 @@ def test_writer_leaves_nothing_behind_when_the_block_fails(tmp_path):
 
 def test_writer_refuses_an_existing_output(tmp_path):
     (tmp_path / "out").mkdir()
-    with pytest.raises(WEFilterError, match="exists already"), BagWriter(tmp_path / "out", {}):
+    with pytest.raises(WEBagsError, match="exists already"), BagWriter(tmp_path / "out", {}):
         pass
 
 
 def test_writer_refuses_an_undeclared_topic_and_leaves_nothing(tmp_path):
     with (
-        pytest.raises(WEFilterError, match="not declared"),
+        pytest.raises(WEBagsError, match="not declared"),
         BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag,
     ):
         bag.write("/c", S, float64_msg(1.0))
@@ -187,7 +187,7 @@ def test_writer_refuses_an_undeclared_topic_and_leaves_nothing(tmp_path):
 @pytest.mark.parametrize("log_time_ns", [0, -1])
 def test_writer_refuses_a_log_time_that_would_read_back_empty(tmp_path, log_time_ns):
     with (
-        pytest.raises(WEFilterError, match="log time must be positive"),
+        pytest.raises(WEBagsError, match="log time must be positive"),
         BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag,
     ):
         bag.write("/b", log_time_ns, float64_msg(1.0))
@@ -195,7 +195,7 @@ def test_writer_refuses_a_log_time_that_would_read_back_empty(tmp_path, log_time
 
 
 def test_writer_refuses_a_non_jazzy_type(tmp_path):
-    with pytest.raises(WEFilterError, match="not Jazzy"):
+    with pytest.raises(WEBagsError, match="not Jazzy"):
         BagWriter(tmp_path / "out", {"/b": "my_msgs/msg/Thing"})
 
 
@@ -248,9 +248,9 @@ def test_a_count_that_differs_from_metadata_yaml_is_refused_naming_both(tmp_path
     bag = write_bag(tmp_path / "bag", _floats(3), storage=storage)
     _set_metadata_count(bag, "/b", 4)
     match = f"metadata.yaml counts 4 message.s. on '/b', the {storage} storage holds 3"
-    with pytest.raises(WEFilterError, match=match):
+    with pytest.raises(WEBagsError, match=match):
         verify_bag(bag)
-    with pytest.raises(WEFilterError, match=match):
+    with pytest.raises(WEBagsError, match=match):
         list(read_bag(bag, {"/b": FLOAT64}))
 
 
@@ -260,7 +260,7 @@ def test_a_row_missing_from_an_sqlite3_bag_is_refused(tmp_path):
         con.execute("DELETE FROM messages WHERE id = 2")
     con.close()
     with pytest.raises(
-        WEFilterError, match="counts 3 message.s. on '/b', the sqlite3 storage holds 2"
+        WEBagsError, match="counts 3 message.s. on '/b', the sqlite3 storage holds 2"
     ):
         list(read_bag(bag, {"/b": FLOAT64}))
 
@@ -278,13 +278,13 @@ def test_a_bag_starting_at_log_time_zero_is_refused_instead_of_reading_empty(tmp
     bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
     with Reader(bag) as reader:  # what rosbags alone makes of it
         assert list(reader.messages()) == []
-    with pytest.raises(WEFilterError, match="390 message.s. are in mcap chunks that start at log"):
+    with pytest.raises(WEBagsError, match="390 message.s. are in mcap chunks that start at log"):
         list(read_bag(bag, {"/b": FLOAT64}))
 
 
 def test_what_rosbags_delivers_is_counted_against_metadata_yaml_after_the_last_message(tmp_path):
     bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
-    with pytest.raises(WEFilterError, match="read 0 message.s. on '/b', metadata.yaml counts 390"):
+    with pytest.raises(WEBagsError, match="read 0 message.s. on '/b', metadata.yaml counts 390"):
         list(read_bag(bag, {"/b": FLOAT64}, verify=False))
 
 
@@ -295,10 +295,10 @@ def test_an_unwritable_output_directory_is_a_clear_error(tmp_path, monkeypatch):
     def refuse(**kwargs):
         raise PermissionError(errno.EACCES, "Permission denied", kwargs["dir"])
 
-    monkeypatch.setattr("we_filter.bag_io.tempfile.mkdtemp", refuse)
+    monkeypatch.setattr("we_bags.bag_io.tempfile.mkdtemp", refuse)
     with (
         pytest.raises(
-            WEFilterError, match=r"cannot create output bag .*/out' in .*: Permission denied"
+            WEBagsError, match=r"cannot create output bag .*/out' in .*: Permission denied"
         ),
         BagWriter(tmp_path / "out", {"/b": FLOAT64}),
     ):
@@ -308,7 +308,7 @@ def test_an_unwritable_output_directory_is_a_clear_error(tmp_path, monkeypatch):
 
 def test_an_output_under_proc_is_a_clear_error():
     with (
-        pytest.raises(WEFilterError, match="in '/proc': No such file or directory"),
+        pytest.raises(WEBagsError, match="in '/proc': No such file or directory"),
         BagWriter("/proc/we_filter_out", {"/b": FLOAT64}),
     ):
         pass
@@ -322,7 +322,7 @@ def test_a_full_disk_inside_rosbags_is_a_clear_error_and_leaves_nothing(
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(McapWriter, where, full)
-    with pytest.raises(WEFilterError, match="output bag .*: No space left on device"):
+    with pytest.raises(WEBagsError, match="output bag .*: No space left on device"):
         write_bag(tmp_path / "out", _floats(3))
     assert list(tmp_path.iterdir()) == []
 
@@ -330,7 +330,7 @@ def test_a_full_disk_inside_rosbags_is_a_clear_error_and_leaves_nothing(
 def test_a_stamp_past_2038_is_refused_as_unserialisable_and_leaves_nothing(tmp_path):
     late = LATEST_STAMP_NS + 1
     msg = twist_stamped_msg(StampedTwist(late, "f", TWIST_VEC))
-    with pytest.raises(WEFilterError, match="cannot serialise a geometry_msgs/msg/TwistStamped"):
+    with pytest.raises(WEBagsError, match="cannot serialise a geometry_msgs/msg/TwistStamped"):
         write_bag(tmp_path / "out", [("/a", late, msg)])
     assert list(tmp_path.iterdir()) == []
 

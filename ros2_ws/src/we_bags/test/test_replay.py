@@ -20,7 +20,7 @@ import pytest
 import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter
-from we_filter.bag_io import (
+from we_bags.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
     FLOAT64_MULTI_ARRAY,
@@ -34,12 +34,12 @@ from we_filter.bag_io import (
     twist_msg,
     twist_stamped_msg,
 )
-from we_filter.errors import WEFilterError
+from we_bags.errors import WEBagsError
+from we_bags.replay import main, parse_args, replay
 from we_filter.factory import make_filter
 from we_filter.limiter import RateLimits
 from we_filter.messages import twist_from_twist_stamped
 from we_filter.parameters import SessionConfig
-from we_filter.replay import main, parse_args, replay
 from we_filter.session import WATCHDOG_PERIOD_S
 from we_filter.stamped import StampedTwist, stamp_to_ns
 
@@ -327,7 +327,7 @@ def test_replay_of_a_bag_with_some_refused_inputs_logs_counts_and_succeeds(tmp_p
 
 
 def test_replay_raises_wefiltererror_for_a_missing_input_bag(tmp_path):
-    with pytest.raises(WEFilterError, match="does not exist"):
+    with pytest.raises(WEBagsError, match="does not exist"):
         replay(parse_args([str(tmp_path / "none"), str(tmp_path / "out")]))
 
 
@@ -581,7 +581,7 @@ def test_an_unwritable_output_directory_ends_with_one_line(tmp_path, capsys, mon
     def refuse(**kwargs):
         raise PermissionError(errno.EACCES, "Permission denied", kwargs["dir"])
 
-    monkeypatch.setattr("we_filter.bag_io.tempfile.mkdtemp", refuse)
+    monkeypatch.setattr("we_bags.bag_io.tempfile.mkdtemp", refuse)
     assert main([str(tmp_path / "in"), str(tmp_path / "ro" / "out")]) == 1
     err = capsys.readouterr().err
     assert err == (
@@ -651,7 +651,7 @@ def test_a_really_full_disk_ends_with_one_line_and_leaves_nothing(tmp_path, smal
 
 def replay_process(bag, out, **popen):
     return subprocess.Popen(
-        [sys.executable, "-m", "we_filter.replay", str(bag), str(out)],
+        [sys.executable, "-m", "we_bags.replay", str(bag), str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -664,7 +664,7 @@ def replay_process(bag, out, **popen):
 # library may live where nobody cannot read (here, /root/.pyenv), the replay's own files not.
 _AS_NOBODY = """
 import os, sys
-from we_filter.replay import main
+from we_bags.replay import main
 os.setgroups([])
 os.setgid(65534)
 os.setuid(65534)

@@ -17,14 +17,14 @@ Reuse (e.g. for recorded evaluation episodes)::
         plain = twist_from_twist_stamped(rec.msg)  # we_filter.messages
 
 Nothing is lost silently. :func:`read_bag` first runs :func:`verify_bag`: every storage file is
-read by :mod:`we_filter.bag_integrity` (not by rosbags), each CRC it holds is checked and each
+read by :mod:`we_bags.bag_integrity` (not by rosbags), each CRC it holds is checked and each
 topic's message count must equal metadata.yaml's; at the end of the messages the count rosbags
 delivered must equal it too. The mcap files :class:`BagWriter` writes carry chunk, data section
 and summary CRCs (rosbags 0.10.9 writes them as 0; the writer fills them in before the bag is moved
 into place). sqlite3 storage has no checksums: only its counts and SQLite's own structure check.
 
 Every failure (missing, corrupt or inconsistent bag, topic of the wrong type, existing or
-unwritable output, full disk) raises :class:`~we_filter.errors.WEFilterError`; a
+unwritable output, full disk) raises :class:`~we_bags.errors.WEBagsError`; a
 :class:`BagWriter` that fails, or is interrupted, leaves nothing behind.
 """
 
@@ -43,9 +43,6 @@ from typing import Any
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
-
-from we_filter.bag_integrity import StorageScan, scan_mcap, scan_sqlite3, seal_mcap
-from we_filter.errors import WEFilterError
 from we_filter.messages import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -54,6 +51,9 @@ from we_filter.messages import (
     TWIST_STAMPED,
     MessageBuilder,
 )
+
+from we_bags.bag_integrity import StorageScan, scan_mcap, scan_sqlite3, seal_mcap
+from we_bags.errors import WEBagsError
 
 __all__ = [
     "DIAGNOSTIC_ARRAY",
@@ -108,12 +108,12 @@ class BagRecord:
 
 def _open_reader(path: Path) -> Reader:
     if not path.exists():
-        raise WEFilterError(f"input bag {str(path)!r} does not exist")
+        raise WEBagsError(f"input bag {str(path)!r} does not exist")
     try:
         reader = Reader(path)
         reader.open()
     except Exception as err:  # rosbags raises several types for unreadable storage
-        raise WEFilterError(f"cannot open bag {str(path)!r}: {err}") from err
+        raise WEBagsError(f"cannot open bag {str(path)!r}: {err}") from err
     return reader
 
 
@@ -162,13 +162,13 @@ def verify_bag(path: str | os.PathLike[str]) -> BagIntegrity:
         counts.update(scan.counts)
     for topic in sorted(set(expected) | set(counts)):
         if expected[topic] != counts[topic]:
-            raise WEFilterError(
+            raise WEBagsError(
                 f"bag {str(path)!r}: metadata.yaml counts {expected[topic]} message(s) on "
                 f"{topic!r}, the {storage} storage holds {counts[topic]}"
             )
     lost = sum(scan.messages_in_zero_chunks for _name, scan in scans)
     if lost:
-        raise WEFilterError(
+        raise WEBagsError(
             f"bag {str(path)!r}: {lost} message(s) are in mcap chunks that start at log time 0, "
             "which the rosbags reader skips; they would be lost"
         )
@@ -212,7 +212,7 @@ def read_bag(
         present = {c.topic: c.msgtype for c in reader.connections}
         missing = [t for t in required if t not in present]
         if missing:
-            raise WEFilterError(
+            raise WEBagsError(
                 f"bag {str(path)!r} lacks topic(s) {', '.join(missing)}; it has: "
                 + (", ".join(f"{t} [{m}]" for t, m in sorted(present.items())) or "no topics")
             )
@@ -222,7 +222,7 @@ def read_bag(
                 continue
             allowed = (accepted,) if isinstance(accepted, str) else tuple(accepted)
             if msgtype not in allowed:
-                raise WEFilterError(
+                raise WEBagsError(
                     f"topic {topic!r} in bag {str(path)!r} has type {msgtype}, expected "
                     f"{' or '.join(allowed)}"
                 )
@@ -239,10 +239,10 @@ def read_bag(
                     return
                 conn, log_time, raw = item
                 msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype) if deserialize else bytes(raw)
-            except WEFilterError:
+            except WEBagsError:
                 raise
             except Exception as err:  # corrupt chunk or message: rosbags/struct/zstd errors
-                raise WEFilterError(f"bag {str(path)!r} is corrupt: {err}") from err
+                raise WEBagsError(f"bag {str(path)!r} is corrupt: {err}") from err
             delivered[conn.topic] += 1
             yield BagRecord(conn.topic, conn.msgtype, int(log_time), msg)
     finally:
@@ -254,7 +254,7 @@ def _check_delivered(
 ) -> None:
     for topic in sorted(topics):
         if delivered[topic] != expected[topic]:
-            raise WEFilterError(
+            raise WEBagsError(
                 f"bag {str(path)!r}: read {delivered[topic]} message(s) on {topic!r}, "
                 f"metadata.yaml counts {expected[topic]}"
             )
@@ -277,13 +277,13 @@ class BagWriter:
     ) -> None:
         plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
         if storage not in plugins:
-            raise WEFilterError(f"storage {storage!r} is not one of {', '.join(plugins)}")
+            raise WEBagsError(f"storage {storage!r} is not one of {', '.join(plugins)}")
         self._plugin = plugins[storage]
         self.path = Path(path)
         self._topics = dict(topics)
         unknown = [t for t in self._topics.values() if t not in TYPESTORE.types]
         if unknown:
-            raise WEFilterError(f"message type(s) {', '.join(unknown)} are not Jazzy types")
+            raise WEBagsError(f"message type(s) {', '.join(unknown)} are not Jazzy types")
         self._tmpdir: Path | None = None
         self._writer: Writer | None = None
         self._connections: dict[str, Any] = {}
@@ -291,14 +291,14 @@ class BagWriter:
 
     def __enter__(self) -> BagWriter:
         if self.path.exists():
-            raise WEFilterError(f"output bag {str(self.path)!r} exists already; not overwriting")
+            raise WEBagsError(f"output bag {str(self.path)!r} exists already; not overwriting")
         parent = self.path.parent
         if not parent.is_dir():
-            raise WEFilterError(f"directory {str(parent)!r} of the output bag does not exist")
+            raise WEBagsError(f"directory {str(parent)!r} of the output bag does not exist")
         try:
             self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
         except OSError as err:  # not writable, /proc, read-only file system, full disk
-            raise WEFilterError(
+            raise WEBagsError(
                 f"cannot create output bag {str(self.path)!r} in {str(parent)!r}: "
                 f"{err.strerror or err}"
             ) from err
@@ -311,9 +311,9 @@ class BagWriter:
                 self._connect(topic, msgtype)
         except Exception as err:
             self._discard()
-            if isinstance(err, WEFilterError):
+            if isinstance(err, WEBagsError):
                 raise
-            raise WEFilterError(f"cannot create output bag {str(self.path)!r}: {err}") from err
+            raise WEBagsError(f"cannot create output bag {str(self.path)!r}: {err}") from err
         return self
 
     def _connect(self, topic: str, msgtype: str) -> None:
@@ -324,9 +324,9 @@ class BagWriter:
         """Declare one more topic, also inside the ``with`` block (a recorder discovers topics
         while it runs); an unknown type or a topic declared already raises."""
         if msgtype not in TYPESTORE.types:
-            raise WEFilterError(f"message type {msgtype} of topic {topic!r} is not a Jazzy type")
+            raise WEBagsError(f"message type {msgtype} of topic {topic!r} is not a Jazzy type")
         if topic in self._topics:
-            raise WEFilterError(f"topic {topic!r} is declared already ({self._topics[topic]})")
+            raise WEBagsError(f"topic {topic!r} is declared already ({self._topics[topic]})")
         if self._writer is not None:
             self._connect(topic, msgtype)
         self._topics[topic] = msgtype
@@ -338,7 +338,7 @@ class BagWriter:
         try:
             data = TYPESTORE.serialize_cdr(msg, msgtype) if msgtype is not None else b""
         except Exception as err:  # struct.error for a stamp past 2038, others for a bad field
-            raise WEFilterError(
+            raise WEBagsError(
                 f"cannot serialise a {msgtype} for {topic!r} at log time {log_time_ns}: {err}"
             ) from err
         self.write_raw(topic, log_time_ns, data)
@@ -346,19 +346,19 @@ class BagWriter:
     def write_raw(self, topic: str, log_time_ns: int, data: bytes) -> None:
         """Write ``data`` (CDR bytes of the topic's type, as received) onto ``topic``."""
         if self._writer is None:
-            raise WEFilterError("BagWriter.write outside its with block")
+            raise WEBagsError("BagWriter.write outside its with block")
         conn = self._connections.get(topic)
         if conn is None:
             declared = ", ".join(self._topics)
-            raise WEFilterError(f"topic {topic!r} was not declared (declared: {declared})")
+            raise WEBagsError(f"topic {topic!r} was not declared (declared: {declared})")
         if int(log_time_ns) <= 0:
             # rosbags' mcap reader skips every chunk whose first message has log time 0, so such
             # a bag would read back silently empty; ros2 bag record never writes one.
-            raise WEFilterError(f"log time must be positive (ns), got {log_time_ns}")
+            raise WEBagsError(f"log time must be positive (ns), got {log_time_ns}")
         try:
             self._writer.write(conn, int(log_time_ns), data)
         except Exception as err:  # OSError (a full disk) from mcap, sqlite3.Error from sqlite3
-            raise WEFilterError(
+            raise WEBagsError(
                 f"cannot write output bag {str(self.path)!r}: {_reason(err)}"
             ) from err
         self.counts[topic] += 1
@@ -384,7 +384,7 @@ class BagWriter:
             os.rename(staged, self.path)
         except Exception as err:
             self._discard()
-            raise WEFilterError(
+            raise WEBagsError(
                 f"cannot finish output bag {str(self.path)!r}: {_reason(err)}"
             ) from err
         self._tmpdir.rmdir()

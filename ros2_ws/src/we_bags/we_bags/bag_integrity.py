@@ -8,11 +8,11 @@ defines as "not computed". This module reads the files itself:
   section, summary), counts each topic's messages inside and outside the chunks and compares the
   counts with the file's own statistics record and message indexes;
 * :func:`seal_mcap` computes the CRCs of an mcap file that rosbags wrote and writes them in place
-  (:class:`~we_filter.bag_io.BagWriter` does so before the bag is moved into place);
+  (:class:`~we_bags.bag_io.BagWriter` does so before the bag is moved into place);
 * :func:`scan_sqlite3` counts each topic's messages and runs SQLite's ``quick_check``; an sqlite3
   bag holds no checksum of its messages.
 
-Every problem raises :class:`~we_filter.errors.WEFilterError` naming the file, and the byte offset
+Every problem raises :class:`~we_bags.errors.WEBagsError` naming the file, and the byte offset
 for an mcap file.
 """
 
@@ -29,7 +29,7 @@ from typing import BinaryIO
 
 from rosbags.rosbag2.storage_mcap import DECOMPRESSORS
 
-from we_filter.errors import WEFilterError
+from we_bags.errors import WEBagsError
 
 __all__ = ["StorageScan", "scan_mcap", "scan_sqlite3", "seal_mcap"]
 
@@ -58,7 +58,7 @@ class StorageScan:
 
 
 class _CorruptError(Exception):
-    """A structural problem at a byte offset, turned into a WEFilterError naming the file."""
+    """A structural problem at a byte offset, turned into a WEBagsError naming the file."""
 
     def __init__(self, offset: int | None, problem: str) -> None:
         super().__init__(problem if offset is None else f"at byte {offset}: {problem}")
@@ -265,11 +265,11 @@ def scan_mcap(path: str | Path) -> StorageScan:
         with path.open("rb") as f:
             return _scan_mcap(f, path.stat().st_size)
     except _CorruptError as err:
-        raise WEFilterError(f"mcap file {str(path)!r} is corrupt: {err}") from err
+        raise WEBagsError(f"mcap file {str(path)!r} is corrupt: {err}") from err
     except (struct.error, UnicodeDecodeError) as err:
-        raise WEFilterError(f"mcap file {str(path)!r} is corrupt: {err}") from err
+        raise WEBagsError(f"mcap file {str(path)!r} is corrupt: {err}") from err
     except OSError as err:
-        raise WEFilterError(f"cannot read {str(path)!r}: {err.strerror}") from err
+        raise WEBagsError(f"cannot read {str(path)!r}: {err.strerror}") from err
 
 
 def _scan_mcap(f: BinaryIO, size: int) -> StorageScan:
@@ -371,7 +371,7 @@ def seal_mcap(path: str | Path) -> None:
             summary_crc = zlib.crc32(body[:_FOOTER_CRC_AT], zlib.crc32(head, summary_crc))
             _patch(f, offset + _HEAD.size + _FOOTER_CRC_AT, _U32.pack(summary_crc))
     except _CorruptError as err:
-        raise WEFilterError(f"cannot seal mcap file {str(path)!r}: {err}") from err
+        raise WEBagsError(f"cannot seal mcap file {str(path)!r}: {err}") from err
 
 
 def _patch(f: BinaryIO, at: int, data: bytes) -> None:
@@ -401,11 +401,11 @@ def scan_sqlite3(path: str | Path) -> StorageScan:
         finally:
             con.close()
     except sqlite3.Error as err:
-        raise WEFilterError(f"sqlite3 file {str(path)!r} is unreadable: {err}") from err
+        raise WEBagsError(f"sqlite3 file {str(path)!r} is unreadable: {err}") from err
     if check != ["ok"]:
-        raise WEFilterError(f"sqlite3 file {str(path)!r} is corrupt: {'; '.join(check[:3])}")
+        raise WEBagsError(f"sqlite3 file {str(path)!r} is corrupt: {'; '.join(check[:3])}")
     if orphans:
-        raise WEFilterError(f"sqlite3 file {str(path)!r} has {orphans} message(s) of no topic")
+        raise WEBagsError(f"sqlite3 file {str(path)!r} has {orphans} message(s) of no topic")
     counts: Counter[str] = Counter()
     for name, n in rows:
         counts[name] += n
