@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import sim_operator
 import sim_operator.operator
+import sim_operator.session
 import we_evaluation
 import we_evaluation.episode
 
@@ -28,6 +29,11 @@ def test_the_evaluations_episode_loop_builds_sim_operators_simulated_operator():
     assert we_evaluation.SimulatedOperator is sim_operator.SimulatedOperator
     assert we_evaluation.PROFILES is sim_operator.PROFILES
     assert inspect.getmodule(we_evaluation.episode.SimulatedOperator) is sim_operator.operator
+
+
+def test_the_node_session_and_the_evaluation_build_the_same_operator_class_and_task():
+    assert sim_operator.session.SimulatedOperator is we_evaluation.episode.SimulatedOperator
+    assert sim_operator.session.scene_task is we_evaluation.episode.scene_task
 
 
 def test_the_evaluations_operator_task_is_the_nodes_scene_task():

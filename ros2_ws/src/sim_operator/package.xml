@@ -7,10 +7,15 @@
   <maintainer email="we-filter@example.org">WE-Filter maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <!-- we_common: the scene layout, the tracker's twist shaping, geometry; in the tests, the
-       rclpy fixtures -->
+  <!-- we_common: the scene layout, the tracker's twist shaping, geometry, interfaces,
+       parameters, node_main; in the tests, the rclpy fixtures -->
   <exec_depend>we_common</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

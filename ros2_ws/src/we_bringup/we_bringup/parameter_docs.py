@@ -22,7 +22,7 @@ from we_common.parameters import ParameterSpec, markdown_table
 
 __all__ = ["NODE_PACKAGES", "document", "main", "parameters_of"]
 
-NODE_PACKAGES = ("we_filter", "hand_tracker", "robot_policy", "sim_robot")
+NODE_PACKAGES = ("we_filter", "hand_tracker", "sim_operator", "robot_policy", "sim_robot")
 """The node packages, in the order of the document."""
 
 _HEADER = f"""# Parameters of every node

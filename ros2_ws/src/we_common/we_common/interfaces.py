@@ -15,6 +15,10 @@ topic                     type                                publisher
 ``human_gripper``         std_msgs/Float64                    hand_tracker (m/s)
 ``hand_pose``             geometry_msgs/PoseStamped           hand_tracker (camera frame)
 ``hand_tracked``          std_msgs/Bool                       hand_tracker
+                                                              (sim_operator, the simulated
+                                                              operator, publishes human_twist,
+                                                              human_gripper and hand_tracked
+                                                              in the tracker's place)
 ``hand_image``            sensor_msgs/Image                   hand_tracker (annotated, optional)
 ``hand_camera/image_raw``  sensor_msgs/Image                   the operator camera (hand_tracker's
                                                               input when it has no OpenCV source)
@@ -27,6 +31,7 @@ topic                     type                                publisher
 ``ee_pose``               geometry_msgs/PoseStamped           sim_robot (:data:`BASE_FRAME`)
 ``gripper_opening``       std_msgs/Float64                    sim_robot (m)
 ``task_status``           std_msgs/String (JSON object)       sim_robot
+``object_pose``           geometry_msgs/PoseStamped           sim_robot (:data:`BASE_FRAME`)
 ``camera/image_raw``      sensor_msgs/Image                   sim_robot (:data:`SIM_CAMERA_FRAME`)
 ``/joint_states``         sensor_msgs/JointState              sim_robot
 ``/clock``                rosgraph_msgs/Clock                 sim_robot (use_sim_time runs)
@@ -55,6 +60,7 @@ __all__ = [
     "HUMAN_GRIPPER",
     "HUMAN_TWIST",
     "JOINT_STATES",
+    "OBJECT_POSE",
     "ROBOT_GRIPPER",
     "ROBOT_TWIST",
     "SIM_CAMERA_FRAME",
@@ -78,6 +84,7 @@ FILTER_DEBUG = "filter_debug"
 EE_POSE = "ee_pose"
 GRIPPER_OPENING = "gripper_opening"
 TASK_STATUS = "task_status"
+OBJECT_POSE = "object_pose"
 CAMERA_IMAGE = "camera/image_raw"
 JOINT_STATES = "/joint_states"
 CLOCK = "/clock"
