@@ -143,3 +143,20 @@ def test_a_scheduler_runs_the_experiment_on_dask():
     config = ExperimentConfig(modes=("we",), episodes=1, scheduler="tcp://10.0.0.5:8786")
     assert isinstance(config.executor, DaskExecutor)
     assert isinstance(ExperimentConfig(modes=("we",), episodes=1).executor, LocalPoolExecutor)
+
+
+def test_several_seeds_run_every_episode_of_each_and_record_only_the_first_seeds():
+    config = ExperimentConfig(modes=("we", "mda"), episodes=2, seeds=(3, 7))
+    specs = episode_specs(config)
+    assert [(s.seed, s.index, s.mode) for s in specs] == [
+        (seed, i, m) for seed in (3, 7) for i in range(2) for m in ("we", "mda")
+    ]
+    assert [(s.seed, s.index) for s in specs if s.record] == [(3, 0), (3, 0)]
+    result = run_experiment(config, runner=_fake_result)
+    assert [(r.seed, r.index) for r in result.episodes["mda"]] == [(3, 0), (3, 1), (7, 0), (7, 1)]
+
+
+@pytest.mark.parametrize("seeds", [(), (1, 1), (-1,), (True,)])
+def test_bad_seeds_are_refused_with_their_value(seeds):
+    with pytest.raises(EvaluationError, match="seeds=.* must be distinct integers >= 0"):
+        ExperimentConfig(modes=("we",), episodes=1, seeds=seeds)

@@ -172,7 +172,7 @@ def test_table_labels_both_acceptance_metrics_and_puts_the_paper_in_its_summarys
 def test_report_files_are_written_and_well_formed(tmp_path, experiment):
     written = write_report(experiment, tmp_path / "out", bags=False)
     names = sorted(p.name for p in written.paths)
-    assert names == ["figures_per_mode.png", "summary.json", "table.md"]
+    assert names == ["episodes.csv", "figures_per_mode.png", "summary.json", "table.md"]
     data = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert data["schema"] == SUMMARY_SCHEMA
     assert set(data["modes"]) == {"we", "mda", "autonomy"}
@@ -260,3 +260,99 @@ def test_table_shows_the_numeric_solver_row_only_when_a_mode_has_one(experiment,
     row = next(line for line in table_markdown(summary(with_numeric)).splitlines()
                if line.startswith("| Numeric solver"))  # fmt: skip
     assert row.endswith("| n/a | 0.100 / 0.844 / 0.869 of 160 | | |")
+
+
+def test_success_is_compared_by_mcnemars_exact_test_on_the_paired_episodes(experiment):
+    # we succeeds in episodes 0-2, mda in 0 only: 2 discordant pairs, both for we:
+    # p = 2 * P[Bin(2, 1/2) <= 0] = 0.5.
+    paired = summary(experiment)["modes"]["mda"]["paired_vs_we"]
+    success = paired["success"]
+    assert (success["pairs"], success["mode_only"], success["reference_only"]) == (4, 0, 2)
+    assert success["mcnemar_p"] == pytest.approx(0.5)
+    assert success["difference"]["mean"] == pytest.approx(-0.5)
+    knocked = paired["knocked_over"]
+    assert (knocked["mode_only"], knocked["reference_only"], knocked["mcnemar_p"]) == (1, 0, 1.0)
+
+
+def test_continuous_figures_carry_wilcoxon_and_the_paired_t_test_on_logs(experiment):
+    eq7 = summary(experiment)["modes"]["mda"]["paired_vs_we"]["cosine_distance_eq7"]
+    we, mda = np.array([0.1, 0.2, 0.3, 0.4]), np.array([0.5, 0.6, 0.7, 0.8])
+    assert eq7["pairs"] == 4
+    assert eq7["difference"]["mean"] == pytest.approx(0.4)
+    assert eq7["wilcoxon_p"] == pytest.approx(stats.wilcoxon(mda - we).pvalue)
+    assert eq7["paired_t_log_p"] == pytest.approx(stats.ttest_rel(np.log(mda), np.log(we)).pvalue)
+    # Completion time pairs only the episodes where both succeeded (episode 0).
+    time = summary(experiment)["modes"]["mda"]["paired_vs_we"]["completion_time"]
+    assert time["pairs"] == 1
+    assert time["difference"]["mean"] == pytest.approx(20.0)
+    assert time["paired_t_log_p"] is None  # one pair: no test
+
+
+def test_the_reference_mode_has_no_paired_comparison(experiment):
+    modes = summary(experiment)["modes"]
+    assert modes["we"]["paired_vs_we"] is None
+    assert modes["autonomy"]["paired_vs_we"]["cosine_distance_eq7"]["pairs"] == 0
+
+
+def test_intervals_are_bootstrap_intervals_around_the_observed_rates(experiment):
+    intervals = summary(experiment)["modes"]["mda"]["intervals"]
+    assert intervals["success_rate"]["mean"] == pytest.approx(0.25)
+    assert intervals["knock_over_rate"]["mean"] == pytest.approx(0.25)
+    assert 0.0 <= intervals["success_rate"]["low"] <= 0.25 <= intervals["success_rate"]["high"]
+
+
+def test_eq_7_is_reported_as_the_papers_sum_over_steps_beside_our_mean():
+    results = [
+        dataclasses.replace(_result("we", i, cos=0.1 * (i + 1)), cosine_distance_eq7_sum=s)
+        for i, s in enumerate((10.0, 40.0))
+    ]
+    config = ExperimentConfig(modes=("we",), episodes=2)
+    entry = summary(ExperimentResult(config, {"we": results}))["modes"]["we"]
+    assert entry["cosine_distance_eq7_sum"]["arithmetic_mean"] == pytest.approx(25.0)
+    assert entry["cosine_distance_eq7_sum"]["geometric_mean"] == pytest.approx(20.0)
+    assert entry["cosine_distance_eq7"]["arithmetic"]["mean"] == pytest.approx(0.15)
+
+
+def test_phase_breakdown_counts_failures_by_their_last_phase_and_zero_commands():
+    results = [
+        dataclasses.replace(_result("mda", 0), phase_steps={"approach": 10, "grasp": 4},
+                            phase_zero_steps={"approach": 5, "grasp": 4}, end_phase="grasp"),
+        dataclasses.replace(_result("mda", 1, time=9.0), phase_steps={"approach": 10},
+                            phase_zero_steps={}, end_phase="done"),
+    ]  # fmt: skip
+    config = ExperimentConfig(modes=("mda",), episodes=2)
+    phases = summary(ExperimentResult(config, {"mda": results}))["modes"]["mda"]["phases"]
+    assert phases["approach"]["steps"] == 20
+    assert phases["approach"]["zero_command_share"] == pytest.approx(0.25)
+    assert phases["grasp"]["zero_command_share"] == 1.0
+    assert (phases["grasp"]["failures_ended"], phases["done"]["failures_ended"]) == (1, 0)
+    assert phases["grasp"]["failure_outcomes"] == {"timeout": 1}
+    assert phases["lift"]["zero_command_share"] is None
+
+
+def test_summary_records_its_provenance_and_seeds(experiment):
+    data = summary(experiment)
+    prov = data["provenance"]
+    assert set(prov) >= {"commit", "dirty", "command", "versions", "python"}
+    assert prov["versions"]["scipy"] == "1.13.1"
+    assert data["config"]["seeds"] == [0]
+    given = {"commit": "abc", "dirty": False, "command": ["we_eval"], "versions": {}}
+    assert summary(experiment, given)["provenance"] == given
+
+
+def test_table_shows_the_paired_tests_and_the_phase_breakdown(experiment):
+    text = table_markdown(summary(experiment))
+    assert "McNemar p=0.500 (0 vs 2 discordant)" in text
+    assert "Wilcoxon p=" in text
+    assert "paired t log p=" in text
+    assert "Eq. 7 as the paper writes it, Σ_t D_t per episode" in text
+    assert "| mode | approach | grasp | lift | transport | release | done |" in text
+
+
+def test_episodes_go_to_a_csv_and_can_be_left_out_of_the_summary(tmp_path, experiment):
+    write_report(experiment, tmp_path, bags=False, plots=False, episode_list=False)
+    assert "episodes" not in json.loads((tmp_path / "summary.json").read_text())
+    rows = (tmp_path / "episodes.csv").read_text().splitlines()
+    assert len(rows) == 13  # header and 12 episodes
+    assert rows[0].startswith("mode,index,seed,profile,success,")
+    assert ',"{""approach"":' not in rows[1]  # no phases in these episodes: an empty dict

@@ -126,6 +126,14 @@ def add_run_arguments(parser: argparse.ArgumentParser, *, episodes: int, what: s
     )
     parser.add_argument("--seed", type=int_at_least(0), default=0, help="base seed (default 0)")
     parser.add_argument(
+        "--seeds",
+        nargs="+",
+        type=int_at_least(0),
+        default=None,
+        help="several base seeds instead of --seed (e.g. --seeds 0 1 2): every mode runs the "
+        "episodes of each; episodes pair across modes by (seed, index)",
+    )
+    parser.add_argument(
         "--workers",
         type=int_at_least(1),
         default=None,

@@ -75,15 +75,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-bags", action="store_true", help="do not write the mcap bags")
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
+    parser.add_argument(
+        "--no-episode-list",
+        action="store_true",
+        help="leave the per-episode list out of summary.json (it stays in episodes.csv)",
+    )
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``we_eval``; returns the process exit code (2 for bad arguments)."""
+    from we_evaluation.provenance import provenance
     from we_evaluation.report import write_report
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    started = provenance(None if argv is None else [parser.prog, *argv])
     check_out(parser, args.out)
     if args.operator_bag is not None and not args.operator_bag.exists():
         parser.error(f"--operator-bag {str(args.operator_bag)!r} does not exist")
@@ -101,6 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             modes=flatten(args.modes),
             episodes=args.episodes,
             seed=args.seed,
+            seeds=None if args.seeds is None else tuple(args.seeds),
             workers=workers,
             profiles=flatten(args.profiles),
             settings=settings,
@@ -111,7 +119,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     note_ignored(parser.prog, ignored_filter_parameters(config.modes, settings))
 
     def finish(result) -> None:
-        written = write_report(result, args.out, plots=not args.no_plots, bags=not args.no_bags)
+        written = write_report(
+            result,
+            args.out,
+            plots=not args.no_plots,
+            bags=not args.no_bags,
+            provenance=started,
+            episode_list=not args.no_episode_list,
+        )
         print(written.table_text)
         print(f"we_eval: wrote {', '.join(sorted(p.name for p in written.paths))} to {args.out}")
 

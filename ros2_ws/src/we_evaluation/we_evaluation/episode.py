@@ -45,6 +45,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections import Counter
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -86,6 +87,7 @@ __all__ = [
     "EpisodeSpec",
     "EpisodeTrace",
     "ClosedLoop",
+    "TASK_PHASES",
     "episode_seeds",
     "filter_session_config",
     "make_filter_session",
@@ -94,6 +96,7 @@ __all__ = [
     "operator_task",
     "run_episode",
     "task_cost_gradient",
+    "task_phase",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -295,6 +298,11 @@ class EpisodeResult:
     the episode (:meth:`~we_filter.session.FilterSession.solver_stats`, summed over its channels):
     the DOF-steps Eq. 5 rejected and SLSQP solved (Eq. 6), those it reported converged, those whose
     command is the initial value ``x0 = u_R``, those whose command breaks ``|e_c| <= e_b``.
+    ``cosine_distance_eq7_sum`` is Eq. 7 as the paper writes it, the sum over the trial's steps
+    (``Σ_t D_t``, the steps with an operator; ``cosine_distance_eq7`` is its mean, ours).
+    ``phase_steps`` and ``phase_zero_steps`` count, per task phase of the simulated operator
+    (:data:`TASK_PHASES`), its steps and those whose applied command ``u_con`` is zero in all 7
+    DOF; ``end_phase`` is the phase the episode ended in (``None`` without a simulated operator).
     ``wall_time`` (s) is excluded from equality, so two runs of the same spec compare equal.
     """
 
@@ -322,6 +330,10 @@ class EpisodeResult:
     numeric_converged: int | None = None
     numeric_returned_x0: int | None = None
     numeric_violated: int | None = None
+    cosine_distance_eq7_sum: float | None = None
+    phase_steps: dict[str, int] = field(default_factory=dict)
+    phase_zero_steps: dict[str, int] = field(default_factory=dict)
+    end_phase: str | None = None
     trace: EpisodeTrace | None = field(default=None, compare=False)
     wall_time: float = field(default=0.0, compare=False)
 
@@ -357,6 +369,10 @@ class EpisodeResult:
             "numeric_converged": self.numeric_converged,
             "numeric_returned_x0": self.numeric_returned_x0,
             "numeric_violated": self.numeric_violated,
+            "cosine_distance_eq7_sum": self.cosine_distance_eq7_sum,
+            "phase_steps": dict(self.phase_steps),
+            "phase_zero_steps": dict(self.phase_zero_steps),
+            "end_phase": self.end_phase,
             "wall_time": self.wall_time,
         }
 
@@ -510,6 +526,7 @@ class ClosedLoop:
         u_con_all: list[FloatArray] = []
         accepted_all: list[BoolArray] = []
         bursting: list[bool] = []  # per operator step: in an over-fast burst
+        phases: list[str] = []  # per operator step: the operator's task phase
         clamped = 0
         steps = 0
         previous = np.zeros(7)  # the arm starts at rest
@@ -535,6 +552,7 @@ class ClosedLoop:
                         obs.gripper_opening,
                     )  # fmt: skip
                 u_con, frame, debug = self._filter(now, u_h, u_r, grad)
+                phases.append(task_phase(self.operator))
                 diag = (np.asarray(debug.accepted, dtype=bool), debug.e_r, debug.e_c, debug.effort)
                 u_h_all.append(u_h)
                 u_con_all.append(u_con)
@@ -564,10 +582,12 @@ class ClosedLoop:
             else:
                 idle_since = None
 
-        cos_d = eq8 = eq5 = None
+        cos_d = cos_sum = eq8 = eq5 = None
         if u_h_all:
             h, c = np.array(u_h_all), np.array(u_con_all)
-            cos_d = mean_cosine_distance(h, c)  # Eq. 7
+            cos_d = mean_cosine_distance(h, c)  # Eq. 7, our per-step mean
+            present = int(np.sum(~np.isnan(h).all(axis=1)))
+            cos_sum = cos_d * present if present else math.nan  # Eq. 7 as written: Σ_t D_t
             eq8 = action_acceptance(h, c)  # Eq. 8
             eq5 = per_dof_acceptance(np.array(accepted_all), h)  # Eq. 5 flags
         regrasps = int(getattr(self.operator, "regrasps", 0))
@@ -595,6 +615,8 @@ class ClosedLoop:
             max_gripper_step=float(largest[2]),
             burst_tempering=self._burst_tempering(u_h_all, u_con_all, bursting),
             **_solver_fields(solver),
+            cosine_distance_eq7_sum=cos_sum,
+            **_phase_fields(phases, u_con_all, self.operator),
             trace=None if recorder is None else recorder.trace(),
         )
 
@@ -689,6 +711,36 @@ def make_filter_session(mode: str, settings: EpisodeSettings) -> FilterSession:
         return FilterSession(config, whole_action=settings.whole_action)
     except WEFilterError as err:
         raise EvaluationError(f"filter session refused mode {mode!r}: {err}") from err
+
+
+#: The task phases of the breakdown, each the simulated operator's phases it covers
+#: (``OperatorPhase`` values): approach (above the object, then down), grasp (closing), lift,
+#: transport (over the bin), release (opening), and done (the operator has finished).
+TASK_PHASES: dict[str, tuple[str, ...]] = {
+    "approach": ("reach", "descend"),
+    "grasp": ("close",),
+    "lift": ("lift",),
+    "transport": ("carry",),
+    "release": ("release",),
+    "done": ("done",),
+}
+_PHASE_OF = {op: task for task, ops in TASK_PHASES.items() for op in ops}
+
+
+def task_phase(operator: object) -> str:
+    """The task phase (:data:`TASK_PHASES`) of a simulated operator; ``"none"`` for an operator
+    without phases (a recording)."""
+    phase = getattr(operator, "phase", None)
+    return _PHASE_OF.get(str(getattr(phase, "value", "")), "none")
+
+
+def _phase_fields(phases: list[str], u_con: list[FloatArray], operator: object) -> dict:
+    """The :class:`EpisodeResult` fields ``phase_steps``, ``phase_zero_steps``, ``end_phase``."""
+    steps = Counter(phases)
+    zero = Counter(p for p, c in zip(phases, u_con, strict=True) if not np.any(c))
+    end = None if operator is None or not phases else task_phase(operator)
+    return {"phase_steps": dict(steps), "phase_zero_steps": dict(zero),
+            "end_phase": None if end == "none" else end}  # fmt: skip
 
 
 def _solver_fields(stats: NumericStats | None) -> dict[str, int | None]:

@@ -52,6 +52,9 @@ class ExperimentConfig:
         modes: Filter modes (see :data:`EPISODE_MODES`), each run on every episode.
         episodes: Episodes per mode (>= 1).
         seed: Base seed (>= 0); episode ``i`` uses ``SeedSequence(seed, spawn_key=(i,))``.
+        seeds: Several base seeds (each >= 0, distinct) instead of ``seed``: every mode runs
+            episodes ``0 .. episodes-1`` of each, so a mode has ``episodes * len(seeds)``
+            episodes, paired across modes by ``(seed, index)``. ``None``: ``(seed,)``.
         workers: Local worker processes (>= 1); 1 runs in this process. Unused with
             ``scheduler``.
         profiles: Operator profiles, assigned to episodes in turn (episode ``i`` gets
@@ -75,6 +78,7 @@ class ExperimentConfig:
     settings: EpisodeSettings = field(default_factory=EpisodeSettings)
     record_index: int | None = 0
     scheduler: str | None = None
+    seeds: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if not self.modes:
@@ -97,6 +101,14 @@ class ExperimentConfig:
                 continue
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise EvaluationError(f"{name}={value!r} must be an integer >= {low}")
+        if self.seeds is not None and (
+            not self.seeds
+            or len(set(self.seeds)) != len(self.seeds)
+            or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in self.seeds)
+        ):
+            raise EvaluationError(
+                f"seeds={self.seeds!r} must be distinct integers >= 0 (at least one)"
+            )
         if self.record_index is not None and self.record_index >= self.episodes:
             raise EvaluationError(
                 f"record_index={self.record_index} must be below episodes={self.episodes}"
@@ -109,6 +121,11 @@ class ExperimentConfig:
         for mode in self.modes:  # a bad value is refused here, not in a worker
             if mode != "autonomy":
                 make_filter_session(mode, self.settings)
+
+    @property
+    def run_seeds(self) -> tuple[int, ...]:
+        """The base seeds the experiment runs: ``seeds``, or ``(seed,)``."""
+        return (self.seed,) if self.seeds is None else tuple(self.seeds)
 
     @property
     def executor(self) -> Executor:
@@ -133,16 +150,19 @@ class ExperimentResult:
 
 
 def episode_specs(config: ExperimentConfig) -> list[EpisodeSpec]:
-    """Every episode of the experiment, interleaved by index so that all modes advance together."""
+    """Every episode of the experiment, seed by seed and interleaved by index so that all modes
+    advance together; only the first seed's ``record_index`` is recorded."""
+    first = config.run_seeds[0]
     return [
         EpisodeSpec(
             mode=mode,
             index=i,
-            seed=config.seed,
+            seed=seed,
             profile=config.profiles[i % len(config.profiles)],
             settings=config.settings,
-            record=i == config.record_index,
+            record=i == config.record_index and seed == first,
         )
+        for seed in config.run_seeds
         for i in range(config.episodes)
         for mode in config.modes
     ]

@@ -56,6 +56,8 @@ few values) are ``null``. Intervals are 95%.
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 from collections import Counter
@@ -67,6 +69,12 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from we_evaluation.comparisons import (
+    INTERVAL_METHOD,
+    mode_intervals,
+    paired_comparison,
+    phase_breakdown,
+)
 from we_evaluation.episode import EpisodeResult, EpisodeSettings, filter_session_config
 from we_evaluation.errors import EvaluationError
 from we_evaluation.experiment import ExperimentResult
@@ -80,18 +88,20 @@ from we_evaluation.metrics import (
     zero_fallback_slack,
 )
 from we_evaluation.plots import plot_commands, plot_effort_restitution, save_png
+from we_evaluation.provenance import provenance as run_provenance
 
 __all__ = [
     "PAPER_TABLE_I",
     "SLACK_TOLERANCE",
     "SUMMARY_SCHEMA",
     "WrittenReport",
+    "episodes_csv",
     "summary",
     "table_markdown",
     "write_report",
 ]
 
-SUMMARY_SCHEMA = "we_eval/summary/2"
+SUMMARY_SCHEMA = "we_eval/summary/3"
 
 #: Table I of Bowman & Zhang: WE-Filter against MDA over 90 runs each (user study); Eq. 7 and
 #: Eq. 8 as the paper summarizes them (geometric means).
@@ -240,8 +250,26 @@ def _paper() -> dict:
     return out
 
 
-def summary(result: ExperimentResult) -> dict:
-    """The content of ``summary.json`` (see the module docstring)."""
+def _eq7_sum(results: Sequence[EpisodeResult]) -> dict:
+    """Eq. 7 as the paper writes it, ``Σ_t D_t`` per episode: its arithmetic and geometric mean
+    over the episodes (it grows with the episode's length: compare like with like)."""
+    values = np.array([np.nan if r.cosine_distance_eq7_sum is None else r.cosine_distance_eq7_sum
+                       for r in results], dtype=float)  # fmt: skip
+    values = values[np.isfinite(values)]
+    positive = values[values > 0.0]
+    return {
+        "n": len(values),
+        "arithmetic_mean": _num(values.mean()) if len(values) else None,
+        "geometric_mean": _num(np.exp(np.log(positive).mean()))
+        if len(positive) == len(values) and len(values)
+        else (0.0 if len(values) else None),
+        "zeros": int(len(values) - len(positive)),
+    }
+
+
+def summary(result: ExperimentResult, provenance: dict | None = None) -> dict:
+    """The content of ``summary.json`` (see the module docstring); ``provenance`` (default:
+    :func:`~we_evaluation.provenance.provenance` now) is written as it is."""
     table = comparison_table(
         {m: [_trial(r) for r in rs] for m, rs in result.episodes.items()},
         reference="we" if "we" in result.episodes else None,
@@ -282,6 +310,12 @@ def summary(result: ExperimentResult) -> dict:
             "outcomes": dict(sorted(Counter(r.outcome for r in results).items())),
             "by_profile": _by_profile(results),
             "tests_vs_we": tests,
+            "paired_vs_we": None
+            if mode == "we" or "we" not in result.episodes
+            else paired_comparison(results, result.episodes["we"]),
+            "intervals": mode_intervals(results),
+            "cosine_distance_eq7_sum": _eq7_sum(results),
+            "phases": phase_breakdown(results),
             "numeric_solver": _numeric_solver(results),
         }
     cfg = result.config
@@ -291,6 +325,7 @@ def summary(result: ExperimentResult) -> dict:
             "modes": list(cfg.modes),
             "episodes": cfg.episodes,
             "seed": cfg.seed,
+            "seeds": list(getattr(cfg, "run_seeds", (cfg.seed,))),
             "workers": None if getattr(cfg, "scheduler", None) else cfg.workers,
             "scheduler": getattr(cfg, "scheduler", None),
             "profiles": list(cfg.profiles),
@@ -306,7 +341,9 @@ def summary(result: ExperimentResult) -> dict:
             },
             "output_limiter": _limiter(cfg.settings),
             "wall_time_s": round(result.wall_time, 3),
+            "interval_method": INTERVAL_METHOD,
         },
+        "provenance": run_provenance() if provenance is None else provenance,
         "paper_table_i": _paper(),
         "modes": modes,
         "episodes": [r.summary() for rs in result.episodes.values() for r in rs],
@@ -383,9 +420,10 @@ def table_markdown(data: dict) -> str:
     modes = data["modes"]
     names = list(modes)
     head = "| | " + " | ".join(names) + " | paper WE | paper MDA |"
+    seeds = data["config"].get("seeds") or [data["config"]["seed"]]
     lines = [
-        f"# Closed-loop evaluation ({data['config']['episodes']} episodes per mode, "
-        f"seed {data['config']['seed']})",
+        f"# Closed-loop evaluation ({data['config']['episodes']} episodes per mode and seed, "
+        f"seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))})",
         "",
         "Table I layout; 95% intervals in brackets; p: each mode against `we` (N-1 χ² for "
         "success). Eq. 7 and Eq. 8 in the paper's summary (geometric mean, log-scale interval, "
@@ -447,6 +485,7 @@ def table_markdown(data: dict) -> str:
         + " | ".join(", ".join(f"{k} {v}" for k, v in modes[m]["outcomes"].items()) for m in names)
         + " | | |"
     )
+    lines.extend(_paired_rows(modes, names))
     if any(modes[m].get("numeric_solver") for m in names):
         lines.append(
             "| Numeric solver (Eq. 6 by SLSQP): converged / returned x0 = u_R / violates the "
@@ -454,7 +493,112 @@ def table_markdown(data: dict) -> str:
             + " | ".join(_solver_cell(modes[m].get("numeric_solver")) for m in names)
             + " | | |"
         )
+    lines.extend(["", *phase_table(modes)])
     return "\n".join(lines) + "\n"
+
+
+def _boot(entry: dict | None, digits: int) -> str:
+    """``mean [low, high]`` of a bootstrap entry (``n/a`` without values)."""
+    if entry is None or entry.get("mean") is None:
+        return "n/a"
+    if entry.get("low") is None:
+        return _fmt(entry["mean"], digits)
+    low, high = _fmt(entry["low"], digits), _fmt(entry["high"], digits)
+    return f"{_fmt(entry['mean'], digits)} [{low}, {high}]"
+
+
+def _pv(p: float | None) -> str:
+    return "n/a" if p is None else f"{p:.3f}" if p >= 0.001 else "<0.001"
+
+
+def _paired_cell(paired: dict | None, name: str, digits: int) -> str:
+    """The paired comparison of figure ``name`` against ``we``: difference [interval] and p."""
+    if paired is None:
+        return "(reference)"
+    entry = paired[name]
+    diff = _boot(entry["difference"], digits)
+    if "mcnemar_p" in entry:
+        return (f"{diff}; McNemar p={_pv(entry['mcnemar_p'])} "
+                f"({entry['mode_only']} vs {entry['reference_only']} discordant)")  # fmt: skip
+    logp = (
+        ""
+        if entry["paired_t_log_p"] is None
+        else f", paired t log p={_pv(entry['paired_t_log_p'])}"
+    )
+    return f"{diff}; Wilcoxon p={_pv(entry['wilcoxon_p'])}{logp}; {entry['pairs']} pairs"
+
+
+#: The rows of the paired comparisons and bootstrap intervals: label, digits, the cell.
+_PAIRED_ROWS: tuple[tuple[str, str, int], ...] = (
+    ("Success, paired: difference to `we` [bootstrap 95%]; McNemar exact p", "success", 3),
+    ("Knock-overs, paired: difference in rate to `we`; McNemar exact p", "knocked_over", 3),
+    ("Completion time (s), paired (both succeeded): mean difference; Wilcoxon, paired t on logs",
+     "completion_time", 1),
+    ("Eq. 7 (per-step mean), paired: mean difference; Wilcoxon, paired t on logs",
+     "cosine_distance_eq7", 3),
+    ("Eq. 7 (paper's Σ_t), paired: mean difference; Wilcoxon, paired t on logs",
+     "cosine_distance_eq7_sum", 1),
+    ("Eq. 8, paired: mean difference; Wilcoxon, paired t on logs", "action_acceptance_eq8", 3),
+    ("Largest step per episode, linear (m/s), paired: mean difference; Wilcoxon",
+     "max_linear_step", 3),
+    ("Burst tempering, paired (both with a burst): mean difference; Wilcoxon",
+     "burst_tempering", 3),
+)  # fmt: skip
+
+#: The bootstrap rows of every mode: label, key in ``intervals``, digits.
+_INTERVAL_ROWS: tuple[tuple[str, str, int], ...] = (
+    ("Success rate, observed [bootstrap 95%, episodes within profiles]", "success_rate", 3),
+    ("Knock-over rate [bootstrap 95%]", "knock_over_rate", 3),
+    ("Eq. 7 as the paper writes it, Σ_t D_t per episode: mean [bootstrap 95%]",
+     "cosine_distance_eq7_sum_mean", 1),
+    ("Largest step per episode, linear (m/s per tick): mean [bootstrap 95%]",
+     "max_linear_step_mean", 3),
+    ("Largest step per episode, angular (rad/s per tick): mean [bootstrap 95%]",
+     "max_angular_step_mean", 3),
+    ("Burst tempering: mean over episodes with a burst [bootstrap 95%]",
+     "burst_tempering_mean", 3),
+)  # fmt: skip
+
+
+def _paired_rows(modes: dict, names: Sequence[str]) -> list[str]:
+    """The bootstrap rows of every mode, then the paired comparisons against ``we``."""
+    lines = []
+    for label, key, digits in _INTERVAL_ROWS:
+        cells = [_boot((modes[m].get("intervals") or {}).get(key), digits) for m in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " | | |")
+    if any(modes[m].get("paired_vs_we") for m in names):
+        for label, key, digits in _PAIRED_ROWS:
+            cells = [_paired_cell(modes[m].get("paired_vs_we"), key, digits) for m in names]
+            lines.append(f"| {label} | " + " | ".join(cells) + " | | |")
+    return lines
+
+
+def phase_table(modes: dict) -> list[str]:
+    """Markdown lines: per mode and task phase, the failed episodes that ended in the phase and
+    the share of the phase's operator steps with a zero command (``u_con = 0``)."""
+    names = [m for m in modes if modes[m].get("phases")]
+    if not names:
+        return []
+    phases = list(modes[names[0]]["phases"])
+    lines = [
+        "Failures by the task phase they ended in (the simulated operator's phase), and the "
+        "share of each phase's steps with u_con = 0 (all 7 DOF):",
+        "",
+        "| mode | " + " | ".join(phases) + " |",
+        "|---|" + "---|" * len(phases),
+    ]
+    for m in names:
+        cells = []
+        for phase in phases:
+            entry = modes[m]["phases"][phase]
+            share = (
+                "n/a"
+                if entry["zero_command_share"] is None
+                else f"{entry['zero_command_share']:.2f}"
+            )
+            cells.append(f"{entry['failures_ended']} failed, u_con=0 {share}")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _solver_cell(solver: dict | None) -> str:
@@ -578,22 +722,32 @@ def _trace_plots(result: ExperimentResult, out: Path) -> list[Path]:
 
 
 def write_report(
-    result: ExperimentResult, out: str | Path, *, plots: bool = True, bags: bool = True
+    result: ExperimentResult,
+    out: str | Path,
+    *,
+    plots: bool = True,
+    bags: bool = True,
+    provenance: dict | None = None,
+    episode_list: bool = True,
 ) -> WrittenReport:
     """Write ``summary.json``, ``table.md`` and (optionally) the plots and bags into ``out``.
 
-    Files of an earlier run with the same names are replaced; a bag is replaced only once its
-    successor is complete.
+    ``episodes.csv`` holds one row per episode (the fields of ``summary.json``'s ``episodes``,
+    phase counts as JSON); ``episode_list=False`` leaves that list out of ``summary.json`` (the
+    committed ``results/`` keep it in the CSV only). Files of an earlier run with the same names
+    are replaced; a bag is replaced only once its successor is complete.
     """
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise EvaluationError(f"cannot create output directory {str(out)!r}: {err}") from err
-    data = summary(result)
+    data = summary(result, provenance)
     text = table_markdown(data)
-    paths = [_write_text(out / "summary.json", json.dumps(data, indent=2) + "\n"),
-             _write_text(out / "table.md", text)]  # fmt: skip
+    written = data if episode_list else {k: v for k, v in data.items() if k != "episodes"}
+    paths = [_write_text(out / "summary.json", json.dumps(written, indent=2) + "\n"),
+             _write_text(out / "table.md", text),
+             _write_text(out / "episodes.csv", episodes_csv(data["episodes"]))]  # fmt: skip
     if plots:
         paths.append(save_png(_bar_chart(data, data["episodes"]), out / "figures_per_mode.png"))
         paths.extend(_trace_plots(result, out))
@@ -605,6 +759,19 @@ def write_report(
             if recorded is not None:
                 paths.append(write_episode_bag(recorded, out / f"bag_{mode}"))
     return WrittenReport(tuple(paths), text, data)
+
+
+def episodes_csv(episodes: Sequence[dict]) -> str:
+    """One CSV row per episode dict (columns of the first; dicts as compact JSON)."""
+    if not episodes:
+        return ""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(episodes[0]), lineterminator="\n")
+    writer.writeheader()
+    for e in episodes:
+        writer.writerow({k: json.dumps(v, sort_keys=True, separators=(",", ":"))
+                         if isinstance(v, dict) else v for k, v in e.items()})  # fmt: skip
+    return buf.getvalue()
 
 
 def _write_text(path: Path, text: str) -> Path:

@@ -10,7 +10,9 @@ from we_filter.numeric import NumericWEFilter
 
 
 def test_modes_are_the_conventions_modes_and_the_numeric_reading():
-    assert MODES == ("we", "mda", "ocip_robot", "mig", "passthrough", "we_numeric")
+    assert MODES == (
+        "we", "mda", "mda_per_dof", "mda_scaled", "ocip_robot", "mig", "passthrough", "we_numeric"
+    )  # fmt: skip
 
 
 @pytest.mark.parametrize(

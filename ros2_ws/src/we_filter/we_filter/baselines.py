@@ -51,10 +51,18 @@ class _DirectionFilter(_StatefulFilter):
         m_r: float = 0.5,
         m_h: float = 0.5,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
+        weights: ArrayLike | None = None,
     ) -> None:
         super().__init__(dof, m_r=m_r, m_h=m_h, tolerance=tolerance)
         self.post_rejection: str = _choice("post_rejection", post_rejection, POST_REJECTIONS)
         self.scope: str = _choice("scope", scope, SCOPES)
+        # Per-DOF weights of the score (a unit-scaled dot product); None: the plain sum.
+        self.weights: FloatArray | None = None
+        if weights is not None:
+            w = np.asarray(weights, dtype=np.float64)
+            if w.shape != (dof,) or not (np.isfinite(w).all() and (w > 0.0).all()):
+                raise WEFilterError(f"weights must be {dof} finite numbers > 0, got {weights!r}")
+            self.weights = w
 
     def __repr__(self) -> str:
         return (
@@ -66,6 +74,8 @@ class _DirectionFilter(_StatefulFilter):
         self, h: FloatArray, r: FloatArray, score: FloatArray
     ) -> tuple[FloatArray, BoolArray]:
         """Accept where ``score > 0`` (per DOF or summed over the vector); else post-reject."""
+        if self.weights is not None:
+            score = score * self.weights
         if self.scope == "vector":
             accepted = np.broadcast_to(score.sum(axis=-1, keepdims=True) > 0.0, h.shape).copy()
         else:
@@ -84,6 +94,9 @@ class OCIPFilter(_DirectionFilter):
             in the paper; mixes m/s and rad/s in the dot product); ``"component"`` applies it to
             each DOF separately (``h_i * r_i > 0``).
         m_r, m_h, tolerance: used only for the WE diagnostics of the output (module docstring).
+        weights: per-DOF positive weights ``w`` of the score, ``sum_i w_i h_i r_i > 0`` (a
+            unit-scaled dot product, e.g. ``w_i = 1 / s_i**2`` with ``s_i`` a DOF's speed
+            scale); ``None``: the plain dot product.
 
     The inequality is strict: a zero human action (or one orthogonal to the robot's) is rejected.
     """

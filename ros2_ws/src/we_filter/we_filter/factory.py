@@ -5,6 +5,12 @@ Modes (docs/conventions.md):
 * ``we``: :class:`~we_filter.core.WEFilter`;
 * ``mda``: :class:`~we_filter.baselines.OCIPFilter` with ``post_rejection="zero"`` (the paper's
   MDA baseline);
+* ``mda_per_dof``: the same with ``scope="component"``: Eq. 1's sign check per DOF, a zero per
+  rejected DOF (a reading of the paper's Fig. 5, which shows separate rejections per DOF);
+* ``mda_scaled``: ``mda`` with a unit-scaled dot product, each DOF divided by its speed scale
+  (:data:`UNIT_SCALE`: the session's default limits, 0.5 m/s, 1 rad/s, 0.1 m/s), so that
+  ``sum_i (h_i / s_i)(r_i / s_i) > 0`` compares fractions of the limits instead of adding m/s to
+  rad/s;
 * ``ocip_robot``: :class:`~we_filter.baselines.OCIPFilter` with ``post_rejection="robot"``
   (never-fail);
 * ``mig``: :class:`~we_filter.baselines.MIGFilter`;
@@ -23,14 +29,37 @@ from we_filter.core import WEFilter
 from we_filter.errors import WEFilterError
 from we_filter.numeric import NumericWEFilter
 
-__all__ = ["MODES", "Filter", "make_filter", "mode_parameters"]
+__all__ = ["MODES", "UNIT_SCALE", "Filter", "make_filter", "mode_parameters", "unit_weights"]
 
 Filter = WEFilter | OCIPFilter | MIGFilter | PassThrough | NumericWEFilter
 
-# mode -> (class, parameters fixed by the mode)
+#: Speed scale per DOF of the whole action ``[vx, vy, vz, wx, wy, wz, g]`` for ``mda_scaled``:
+#: the filter session's default limits ``max_linear`` (m/s), ``max_angular`` (rad/s) and
+#: ``max_gripper`` (m/s).
+UNIT_SCALE: tuple[float, ...] = (0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 0.1)
+
+
+def unit_weights(dof: int) -> tuple[float, ...]:
+    """Weights ``1 / s_i**2`` of :data:`UNIT_SCALE` for a channel of ``dof`` DOF: 6 (the twist),
+    7 (the whole action) or 1 (the gripper alone, where any weight gives the same sign).
+
+    Raises:
+        WEFilterError: another ``dof``.
+    """
+    scale = {6: UNIT_SCALE[:6], 7: UNIT_SCALE, 1: (1.0,)}.get(dof)
+    if scale is None:
+        raise WEFilterError(
+            f"mode mda_scaled needs 1, 6 or 7 DOF (gripper, twist, both); got {dof}"
+        )
+    return tuple(1.0 / s**2 for s in scale)
+
+
+# mode -> (class, parameters fixed by the mode; a callable is called with the DOF)
 _SPECS: dict[str, tuple[type, dict[str, Any]]] = {
     "we": (WEFilter, {}),
     "mda": (OCIPFilter, {"post_rejection": "zero"}),
+    "mda_per_dof": (OCIPFilter, {"post_rejection": "zero", "scope": "component"}),
+    "mda_scaled": (OCIPFilter, {"post_rejection": "zero", "weights": unit_weights}),
     "ocip_robot": (OCIPFilter, {"post_rejection": "robot"}),
     "mig": (MIGFilter, {}),
     "passthrough": (PassThrough, {}),
@@ -71,4 +100,5 @@ def make_filter(mode: str, dof: int = 7, **params: Any) -> Filter:
             f"filter mode {mode!r} does not take parameter(s) {', '.join(unknown)}; "
             f"it takes: {', '.join(allowed) or 'none'}"
         )
+    fixed = {k: v(dof) if callable(v) else v for k, v in fixed.items()}
     return cls(dof, **fixed, **params)
