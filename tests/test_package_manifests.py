@@ -119,6 +119,7 @@ DECLARED_WITHOUT_IMPORT = {
     "we_bringup": {
         "robot_policy": "we_pipeline and the launch files run robot_policy_node",
         "sim_robot": "we_pipeline and the launch files run sim_robot_node",
+        "sim_operator": "we_pipeline runs sim_operator_node (its default operator)",
         "builtin_interfaces": "the recorder and player import message classes on demand",
         "diagnostic_msgs": "the recorder and player import message classes on demand",
         "sensor_msgs": "the recorder and player import message classes on demand",

@@ -37,6 +37,7 @@ def live_pipeline(request, hand_video, tmp_path_factory) -> Iterator[LivePipelin
     prepared = prepare(
         RunOptions(
             out=out,
+            operator="hand",
             video=str(hand_video.path),
             loop=True,
             record=False,

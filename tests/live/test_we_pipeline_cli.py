@@ -30,7 +30,7 @@ EXIT_TIMEOUT_S = 60.0  # the stop (SIGINT, at most 15 s + 5 s of escalation) and
 def interrupted_run(hand_video, tmp_path_factory):
     out = tmp_path_factory.mktemp("we_pipeline")
     argv = [str(find_executable("we_bringup", "we_pipeline")), "--out", str(out)]
-    argv += ["--video", str(hand_video.path)]
+    argv += ["--operator", "hand", "--video", str(hand_video.path)]
     runner = subprocess.Popen(
         argv,
         env=dict(os.environ),

@@ -940,6 +940,20 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """File descriptor 2 on /dev/null meanwhile (C libraries write there directly)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def check_video(source: str) -> None:
     """A ``--video`` that hand_tracker can read: an image folder with an image, or a file OpenCV
     decodes a frame of; else :class:`BringupError` naming it."""
@@ -954,11 +968,12 @@ def check_video(source: str) -> None:
         raise BringupError(f"--video {source!r}: no such file or folder")
     import cv2
 
-    capture = cv2.VideoCapture(str(path))
-    try:
-        ok = capture.isOpened() and capture.read()[0]
-    finally:
-        capture.release()
+    with _quiet_stderr():  # FFmpeg's own complaint ("moov atom not found"): ours names the file
+        capture = cv2.VideoCapture(str(path))
+        try:
+            ok = capture.isOpened() and capture.read()[0]
+        finally:
+            capture.release()
     if not ok:
         raise BringupError(f"--video {source!r}: OpenCV cannot decode a frame of it")
 
