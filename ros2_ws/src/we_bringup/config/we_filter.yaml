@@ -33,5 +33,11 @@
     output_stamp: "now"
     # human_twist is geometry_msgs/TwistStamped; false: plain geometry_msgs/Twist (teleop_twist_joy, spacenav), stamped on arrival with an empty frame. (read-only: start-up only)
     human_input_stamped: true
+    # Continuous output: never silent longer than this (s) from the first filtered twist until the final zero of a stop; the current command is repeated with a fresh stamp. Half of MoveIt Servo's default incoming_command_timeout (0.1 s). (in [0.01, 1.0])
+    max_output_gap_s: 0.05
+    # Start paused: nothing moves the arm until ~/pause is called with false. (read-only: start-up only)
+    start_paused: false
+    # QoS of filtered_twist and filtered_gripper: true reliable (KEEP_LAST 10), false best effort. (read-only: start-up only)
+    output_reliable: true
     # Number of recent filter steps over which diagnostics report the acceptance ratio. (in [1, 100000])
     diagnostics_window: 100

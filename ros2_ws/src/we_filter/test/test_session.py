@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 
@@ -247,14 +248,18 @@ def test_stale_human_twist_after_motion_stops_with_one_zero():
 # ---------------------------------------------------------------- dead-man
 
 
-def test_deadman_publishes_one_zero_twist_then_holds():
-    s = primed(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0)
+def test_deadman_publishes_the_final_zero_on_three_ticks_then_holds():
+    # Issue 18: the final zero goes out on three consecutive ticks (it was one), then silence.
+    s = primed(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0, max_output_gap_s=1.0)
     s.on_human_twist(tw(T0 + MS), T0 + MS)
     assert s.tick(T0 + 200 * MS).twist is None  # 199 ms old: still fresh
     stop = s.tick(T0 + 201 * MS)
     np.testing.assert_array_equal(stop.twist.twist, np.zeros(6))
     assert stop.twist.frame_id == FRAME
     assert stop.twist.stamp_ns == T0 + 201 * MS
+    for t in (T0 + 211 * MS, T0 + 221 * MS):
+        np.testing.assert_array_equal(s.tick(t).twist.twist, np.zeros(6))
+    assert s.deadline_ns() is None
     assert s.tick(T0 + 300 * MS) == SessionOutput()
     assert s.counters["deadman_stops"] == 1
 
@@ -268,7 +273,7 @@ def test_deadman_resumes_with_the_next_fresh_human_twist():
 
 
 def test_deadman_reports_its_deadline():
-    s = primed(mode="passthrough", human_timeout_s=0.25)
+    s = primed(mode="passthrough", human_timeout_s=0.25, max_output_gap_s=1.0)
     assert s.deadline_ns() is None
     s.on_human_twist(tw(T0 + MS), T0 + 2 * MS)
     assert s.deadline_ns() == T0 + MS + 250 * MS
@@ -279,7 +284,7 @@ def test_nothing_is_published_before_any_human_input():
 
 
 def test_gripper_deadman_is_independent_of_the_twist():
-    s = primed(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0)
+    s = primed(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0, max_output_gap_s=1.0)
     s.on_robot_gripper(StampedScalar(T0, 0.01), T0)
     s.on_human_gripper(StampedScalar(T0 + MS, 0.02), T0 + MS)
     s.on_human_twist(tw(T0 + 150 * MS), T0 + 150 * MS)
@@ -866,7 +871,7 @@ RAMP_NS = round(0.1 * S)  # the stop ramp from FAST at the default limits
 
 
 def test_deadman_stop_ramps_down_before_the_deadline_then_holds():
-    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    s = defaults(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0)
     motion = up_to_speed(s)
     t_h = motion[-1][0]
     deadline = t_h + 200 * MS  # human_time + human_timeout_s
@@ -876,9 +881,11 @@ def test_deadman_stop_ramps_down_before_the_deadline_then_holds():
     assert stop[0][0] == begin
     norms = [vector_norm(v[:3]) for _, v in stop]
     assert norms == sorted(norms, reverse=True)
-    assert all(v.any() for _, v in stop[:-1])
-    np.testing.assert_array_equal(stop[-1][1], np.zeros(6))  # exactly zero, once
-    assert stop[-1][0] <= deadline
+    assert all(v.any() for _, v in stop[:-3])
+    # Issue 18: exactly zero on three consecutive ticks (it was once).
+    assert all(not v.any() for _, v in stop[-3:])
+    assert [t - stop[-3][0] for t, _ in stop[-3:]] == [0, WATCHDOG_NS, 2 * WATCHDOG_NS]
+    assert stop[-3][0] <= deadline
     assert_rate_bounded(motion + stop)
     assert s.counters["anticipated_stops"] == 1
     assert s.counters["deadman_stops"] == 1  # committed by run_out's tick at the deadline
@@ -888,7 +895,7 @@ def test_deadman_stop_ramps_down_before_the_deadline_then_holds():
 
 @pytest.mark.parametrize("phase_ms", [0.0, 1.0, 5.0, 9.999])
 def test_at_the_nodes_ticks_the_deadman_ramp_is_zero_by_the_deadline_and_commits_there(phase_ms):
-    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    s = defaults(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0)
     motion = up_to_speed(s)
     t_h = motion[-1][0]
     deadline = t_h + 200 * MS
@@ -897,11 +904,16 @@ def test_at_the_nodes_ticks_the_deadman_ramp_is_zero_by_the_deadline_and_commits
     before = every_tick(s, first_tick, last_before)
     assert s.counters["deadman_stops"] == 0  # the input has not timed out yet
     assert len(before) >= 3
-    np.testing.assert_array_equal(before[-1][1], np.zeros(6))
-    assert all(v.any() for _, v in before[:-1])
+    first_zero = next(k for k, (_, v) in enumerate(before) if not v.any())
+    assert all(v.any() for _, v in before[:first_zero])
     assert_rate_bounded(motion + before)
     after = every_tick(s, last_before + WATCHDOG_NS, deadline + S)
-    assert after == []  # the dead-man commits at the deadline without a second zero
+    # Issue 18: the zero goes out on three consecutive ticks in all (it was once); the dead-man
+    # commits at the deadline without a stop of its own.
+    zeros = before[first_zero:] + after
+    assert len(zeros) == 3
+    assert all(not v.any() for _, v in zeros)
+    assert [t - zeros[0][0] for t, _ in zeros] == [0, WATCHDOG_NS, 2 * WATCHDOG_NS]
     assert s.counters["deadman_stops"] == 1
     assert s.diagnostics(deadline + S).holding_twist
 
@@ -915,6 +927,9 @@ def test_a_stop_never_publishes_a_non_zero_command_after_its_deadline():
     late = s.tick(deadline)  # the executor stalled until the deadline
     np.testing.assert_array_equal(late.twist.twist, np.zeros(6))
     assert s.counters["deadman_stops"] == 1
+    final = run_out(s, deadline)  # Issue 18: two more zeros on the next ticks, then nothing
+    assert [t for t, _ in final] == [deadline + WATCHDOG_NS, deadline + 2 * WATCHDOG_NS]
+    assert all(not v.any() for _, v in final)
     assert s.deadline_ns() is None
 
 
@@ -1041,14 +1056,15 @@ def test_stale_human_after_motion_and_a_stalled_watchdog_ramps_like_the_deadman(
 
 
 def test_limiter_off_stops_with_one_zero_at_the_deadline_and_never_early():
-    s = defaults(mode="passthrough", robot_timeout_s=5.0, **LIMITER_OFF)
+    # Issue 18: that zero goes out on three consecutive ticks (it was once).
+    s = defaults(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0, **LIMITER_OFF)
     t_h = T0 + 40 * MS
     s.on_human_twist(tw(t_h, FAST), t_h)
     assert s.deadline_ns() == t_h + 200 * MS
     assert every_tick(s, t_h + 5 * MS, t_h + 195 * MS) == []
     stop = every_tick(s, t_h + 200 * MS, t_h + S)
-    assert [t for t, _ in stop] == [t_h + 200 * MS]
-    np.testing.assert_array_equal(stop[0][1], np.zeros(6))
+    assert [t - t_h for t, _ in stop] == [200 * MS, 210 * MS, 220 * MS]
+    assert all(not v.any() for _, v in stop)
     assert s.counters["anticipated_stops"] == 0
 
 
@@ -1257,3 +1273,65 @@ def test_the_watchdog_catches_up_to_an_output_the_limiter_held_back():
     first_zero = next(k for k, (_, v) in enumerate(ticks) if not v.any())
     assert ticks[first_zero][0] - t <= RAMP_NS + 2 * WATCHDOG_NS
     assert s.counters["deadman_stops"] == 0
+
+
+# ---------------------------------------------------------------- continuous output (issue 18)
+
+GAP_NS = 50 * MS  # the default max_output_gap_s
+
+
+def test_a_silent_operator_gets_the_command_repeated_until_the_final_zero_then_silence():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    motion = up_to_speed(s)
+    t_h = motion[-1][0]
+    ticks = every_tick(s, t_h + WATCHDOG_NS, t_h + S)
+    stream = [motion[-1], *ticks]
+    first_zero = next(k for k, (_, v) in enumerate(stream) if not v.any())
+    gaps = [b[0] - a[0] for a, b in itertools.pairwise(stream[: first_zero + 1])]
+    assert max(gaps) <= GAP_NS
+    repeats = [(t, v) for t, v in stream[1:first_zero] if np.array_equal(v, FAST)]
+    assert [t - t_h for t, _ in repeats] == [GAP_NS]  # once, before the early stop begins
+    assert len(stream) == first_zero + 3  # the final zero on three ticks, then nothing
+    assert all(not v.any() for _, v in stream[first_zero:])
+    assert_rate_bounded(motion + ticks)
+
+
+def test_a_repeat_carries_a_fresh_stamp_and_the_last_command():
+    s = primed(mode="passthrough", robot_timeout_s=5.0, human_timeout_s=1.0)
+    s.on_human_twist(tw(T0 + MS), T0 + MS)
+    assert s.deadline_ns() == T0 + MS + GAP_NS
+    assert s.tick(T0 + 50 * MS).twist is None  # 49 ms of silence
+    repeat = s.tick(T0 + 51 * MS).twist
+    assert (repeat.stamp_ns, repeat.frame_id) == (T0 + 51 * MS, FRAME)
+    np.testing.assert_array_equal(repeat.twist, H)
+
+
+def test_output_stamp_human_repeats_with_a_fresh_stamp():
+    s = primed(mode="passthrough", robot_timeout_s=5.0, output_stamp="human")
+    s.on_human_twist(tw(T0 + MS), T0 + 3 * MS)
+    assert s.tick(T0 + 60 * MS).twist.stamp_ns == T0 + 60 * MS
+
+
+def test_inputs_faster_than_the_gap_get_one_output_each_and_no_repeat():
+    s = primed(mode="passthrough", robot_timeout_s=5.0)
+    humans = [T0 + k * 33 * MS for k in range(1, 30)]
+    ticks = range(T0 + 5 * MS, humans[-1], WATCHDOG_NS)
+    outputs = []
+    for t, kind in sorted([(t, "human") for t in humans] + [(t, "tick") for t in ticks]):
+        res = s.on_human_twist(tw(t), t) if kind == "human" else s.tick(t)
+        if res.twist is not None:
+            outputs.append(kind)
+    assert outputs == ["human"] * len(humans)
+
+
+def test_the_gripper_repeats_its_command_and_ends_with_three_zeros():
+    s = primed(mode="passthrough", robot_timeout_s=5.0)
+    s.on_robot_gripper(StampedScalar(T0, 0.01), T0)
+    s.on_human_gripper(StampedScalar(T0 + MS, 0.02), T0 + MS)
+    grippers = [
+        (t, out.gripper.value)
+        for t in range(T0 + 11 * MS, T0 + S, WATCHDOG_NS)
+        if (out := s.tick(t)).gripper is not None
+    ]
+    assert grippers[:3] == [(T0 + 51 * MS, 0.02), (T0 + 101 * MS, 0.02), (T0 + 151 * MS, 0.02)]
+    assert grippers[3:] == [(T0 + 201 * MS, 0.0), (T0 + 211 * MS, 0.0), (T0 + 221 * MS, 0.0)]

@@ -262,7 +262,7 @@ def test_whole_action_clamps_linear_and_angular_norms():
 
 
 def test_whole_action_deadman_ramps_the_twist_zeroes_the_gripper_and_holds():
-    s = whole(mode="passthrough", robot_timeout_s=5.0)
+    s = whole(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0)
     t = T0
     for k in range(5):
         t = T0 + k * 40 * MS
@@ -276,8 +276,11 @@ def test_whole_action_deadman_ramps_the_twist_zeroes_the_gripper_and_holds():
     norms = [vector_norm(o.twist.twist[:3]) for _, o in outputs]
     assert norms == sorted(norms, reverse=True)
     assert norms[0] > 0.0
-    assert outputs[-1][0] < deadline
-    np.testing.assert_array_equal(outputs[-1][1].action, np.zeros(7))
+    first_zero = next(k for k, (_, o) in enumerate(outputs) if not o.action.any())
+    assert outputs[first_zero][0] < deadline
+    # Issue 18: the final zero goes out on three consecutive ticks (it was once).
+    assert len(outputs) == first_zero + 3
+    assert all(not o.action.any() for _, o in outputs[first_zero:])
     assert all(o.gripper.value == 0.0 for _, o in outputs)  # the gripper stops at once
     report = s.diagnostics(deadline + S)
     assert report.holding_twist

@@ -210,8 +210,9 @@ def test_stale_robot_twist_publishes_zero(rig):
     assert got == [0.0] * 6
 
 
-def test_deadman_publishes_one_zero_then_holds(rig):
-    r = rig(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0)
+def test_deadman_publishes_the_final_zero_three_times_then_holds(rig):
+    # Issue 18: three zeros on consecutive ticks (it was one), then silence.
+    r = rig(mode="passthrough", human_timeout_s=0.2, robot_timeout_s=5.0, max_output_gap_s=1.0)
     r.robot()
     r.settle()
     r.human()
@@ -222,7 +223,7 @@ def test_deadman_publishes_one_zero_then_holds(rig):
     for _ in range(5):
         r.advance(0.1)
     r.settle()
-    assert len(r.twists) == 2
+    assert [as_vec(m) for m in r.twists[1:]] == [[0.0] * 6] * 3
 
 
 def test_non_finite_human_twist_is_dropped_and_counted(rig):
@@ -402,7 +403,7 @@ def test_default_limiter_ramps_a_deadman_stop_to_zero_by_the_deadline_then_holds
     cfg = SessionConfig()
     a_lin, a_ang = cfg.max_linear_accel, cfg.max_angular_accel
     fast = [cfg.max_linear, 0.0, 0.0, 0.0, 0.0, cfg.max_angular]  # the largest allowed speeds
-    r = rig(mode="passthrough", robot_timeout_s=5.0)
+    r = rig(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0)
     r.robot()
     r.settle()
     for _ in range(4):  # from rest the limiter needs four 50 ms steps to reach full speed
@@ -426,8 +427,9 @@ def test_default_limiter_ramps_a_deadman_stop_to_zero_by_the_deadline_then_holds
     r.advance(deadline - r.now + 0.01)  # the dead-man commits at the deadline
     r.advance(0.1)
     r.settle()
-    ramp = r.twists[at_speed - 1 :]
-    assert len(r.twists) == len(got)  # one zero, then it holds
+    ramp = r.twists[at_speed - 1 : len(got)]
+    # Issue 18: the zero goes out on three consecutive ticks (it was once), then it holds.
+    assert [as_vec(m) for m in r.twists[len(got) - 1 :]] == [[0.0] * 6] * 3
     assert as_vec(ramp[-1]) == [0.0] * 6
     assert len(ramp) > 3
     for prev, cur in itertools.pairwise(ramp):

@@ -65,7 +65,7 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-FINAL_ZEROS = 1
+FINAL_ZEROS = 3
 """How many times the final zero of a stop is sent, on consecutive ticks, before the channel
 falls silent (so that a twist_mux or MoveIt Servo behind the node takes its own timeout path)."""
 

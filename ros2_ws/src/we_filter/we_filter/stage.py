@@ -69,7 +69,7 @@ class Context:
         """Take ``config`` (its timeouts and output gap)."""
         self.config = config
         self.timeouts = Timeouts.of(config)
-        self.gap_ns = 10**18  # repeats off in this commit; max_output_gap_s in the next
+        self.gap_ns = round(config.max_output_gap_s * NS_PER_S)
 
     def event(self, now_ns: int, level: str, key: str, message: str) -> tuple[LogEvent, ...]:
         """A throttled log event."""
@@ -246,7 +246,10 @@ def tick(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
             f"no human {ch.name} input for {ctx.config.human_timeout_s} s (human_timeout_s): "
             "stopped",
         )  # fmt: skip
-        return _merge(_deadman(ch, ctx, Event.TIMEOUT, now_ns), events=events)
+        out = _deadman(ch, ctx, Event.TIMEOUT, now_ns)
+        if not st.ramping:  # after an early stop's zero: its final zeros go on
+            out = _merge(out, _final_zero(ch, ctx, now_ns))
+        return _merge(out, events=events)
     if st.ramping:
         st.fire(Event.TICK, now_ns)
         return ramp(ch, ctx, now_ns, now_ns, ch.frame)
@@ -265,11 +268,17 @@ def tick(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
         if st.target is not None and not limited.limited:
             st.follow(None)
         return send(ch, ctx, limited.command, now_ns, now_ns, ch.frame)
-    if st.zeros_left and st.sent_ns is not None and now_ns - st.sent_ns >= _ZERO_REPEAT_NS:
-        st.fire(Event.TICK, now_ns)
-        st.zero_repeated()
-        return send(ch, ctx, ch.zeros(), now_ns, now_ns, ch.frame)
-    return NOTHING
+    return _final_zero(ch, ctx, now_ns)
+
+
+def _final_zero(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
+    """A final zero still to send, at least half a tick after the previous output."""
+    st = ch.state
+    if not st.zeros_left or st.sent_ns is None or now_ns - st.sent_ns < _ZERO_REPEAT_NS:
+        return NOTHING
+    st.fire(Event.TICK, now_ns)
+    st.zero_repeated()
+    return send(ch, ctx, ch.zeros(), now_ns, now_ns, ch.frame)
 
 
 def _repeat_due(ch: Channel, ctx: Context, now_ns: int) -> bool:

@@ -11,7 +11,10 @@ Topics (node-relative names of :mod:`we_common.interfaces`; the launch file uses
   ``robot_twist`` (TwistStamped), ``human_gripper`` and ``robot_gripper`` (std_msgs/Float64,
   optional), all with the sensor-data QoS (best effort matches reliable and best-effort
   publishers; only the newest command matters);
-* out: ``filtered_twist`` (TwistStamped), ``filtered_gripper`` (Float64), ``filter_debug``
+* out: ``filtered_twist`` (TwistStamped), ``filtered_gripper`` (Float64) (reliable, KEEP_LAST 10;
+  best effort with ``output_reliable:=false``; from the first command until the final zero of
+  a stop never silent longer than ``max_output_gap_s``, the watchdog ticking every 10 ms),
+  ``filter_debug``
   (std_msgs/Float64MultiArray, one per filter step: rows ``e_R, e_c, W_c, accepted`` by columns
   of the channel's DOFs, labelled in ``layout.dim``; see ``FilterDebug.layout``) and
   ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz);
@@ -27,7 +30,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 from we_common.interfaces import DIAGNOSTICS, FILTER_DEBUG, FILTERED_GRIPPER, FILTERED_TWIST
 from we_common.node_main import spin_node
@@ -39,10 +42,18 @@ from we_filter.parameters import PARAMETERS, SessionConfig
 from we_filter.session import WATCHDOG_PERIOD_S, FilterSession, SessionOutput, status_name
 from we_filter.stamped import TWIST_DOF, StampedTwist
 
-__all__ = ["DIAGNOSTICS_PERIOD_S", "WATCHDOG_PERIOD_S", "WEFilterNode", "main"]
+__all__ = ["DIAGNOSTICS_PERIOD_S", "WATCHDOG_PERIOD_S", "WEFilterNode", "main", "output_qos"]
 
 DIAGNOSTICS_PERIOD_S = 1.0
 OUTPUT_QOS_DEPTH = 10
+
+
+def output_qos(reliable: bool) -> QoSProfile:
+    """The QoS of ``filtered_twist`` and ``filtered_gripper``: KEEP_LAST 10, volatile, reliable
+    (parameter ``output_reliable`` true, the default: what MoveIt Servo's system-default and
+    twist_mux's subscriptions expect) or best effort."""
+    policy = ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT
+    return QoSProfile(depth=OUTPUT_QOS_DEPTH, reliability=policy)
 
 
 class WEFilterNode(Node):
@@ -64,8 +75,13 @@ class WEFilterNode(Node):
         self._build = MessageBuilder.for_rclpy()
         self._status_name = status_name(self.get_name())
 
+        command_qos = output_qos(config.output_reliable)
         publishers = {
-            topic: self.create_publisher(self._build.message_class(t), topic, OUTPUT_QOS_DEPTH)
+            topic: self.create_publisher(
+                self._build.message_class(t),
+                topic,
+                command_qos if topic in (FILTERED_TWIST, FILTERED_GRIPPER) else OUTPUT_QOS_DEPTH,
+            )
             for topic, t in OUTPUT_TYPES.items()
         }
         self._twist_pub = publishers[FILTERED_TWIST]
