@@ -10,6 +10,7 @@ either provider:
   passes the typestore, sim_robot does not depend on rosbags).
 
 The outputs: ``/joint_states`` (no frame), ``ee_pose`` (:data:`~we_common.interfaces.BASE_FRAME`),
+``object_pose`` (the object's base pose, the same frame),
 ``gripper_opening`` (m), ``task_status`` (a JSON object, :func:`task_status_json`),
 ``camera/image_raw`` (rgb8, :data:`~we_common.interfaces.SIM_CAMERA_FRAME`) and ``/clock``.
 Stamps are integer nanoseconds (the session's clock, or the node's). Both providers construct
@@ -38,6 +39,7 @@ from we_common.interfaces import (
     EE_POSE,
     GRIPPER_OPENING,
     JOINT_STATES,
+    OBJECT_POSE,
     SIM_CAMERA_FRAME,
     TASK_STATUS,
 )
@@ -75,6 +77,7 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 OUTPUT_TYPES: dict[str, str] = {
     JOINT_STATES: JOINT_STATE,
     EE_POSE: POSE_STAMPED,
+    OBJECT_POSE: POSE_STAMPED,
     GRIPPER_OPENING: FLOAT64,
     TASK_STATUS: STRING,
     CAMERA_IMAGE: IMAGE,
@@ -156,6 +159,18 @@ class MessageBuilder(MessageSource):
 
     def ee_pose(self, position: npt.ArrayLike, orientation: npt.ArrayLike, stamp_ns: int) -> Any:
         """``ee_pose``: the tool centre point (m, quaternion x, y, z, w) in the base frame."""
+        return self._pose_in_base(position, orientation, stamp_ns)
+
+    def object_pose(
+        self, position: npt.ArrayLike, orientation: npt.ArrayLike, stamp_ns: int
+    ) -> Any:
+        """``object_pose``: the object's base (centre of mass, m; quaternion x, y, z, w) in the
+        base frame, as PyBullet reports it (what the simulated operator sees of the object)."""
+        return self._pose_in_base(position, orientation, stamp_ns)
+
+    def _pose_in_base(
+        self, position: npt.ArrayLike, orientation: npt.ArrayLike, stamp_ns: int
+    ) -> Any:
         x, y, z = (float(v) for v in np.asarray(position).reshape(3))
         qx, qy, qz, qw = (float(v) for v in np.asarray(orientation).reshape(4))
         return self._pose_stamped(

@@ -6,7 +6,8 @@ uses namespace ``/teleop``):
 
 * in: ``filtered_twist`` (geometry_msgs/TwistStamped, frame ``panda_link0``) and
   ``filtered_gripper`` (std_msgs/Float64, m/s), sensor-data QoS;
-* out: ``/joint_states`` (sensor_msgs/JointState), ``ee_pose`` (geometry_msgs/PoseStamped),
+* out: ``/joint_states`` (sensor_msgs/JointState), ``ee_pose`` and ``object_pose``
+  (geometry_msgs/PoseStamped, the tool centre point and the object's base),
   ``gripper_opening`` (std_msgs/Float64, m), ``task_status`` (std_msgs/String, JSON object),
   ``camera/image_raw`` (sensor_msgs/Image, rgb8, frame ``sim_camera_optical_frame``, at
   ``camera_rate``) and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock:=true``;
@@ -39,6 +40,7 @@ from we_common.interfaces import (
     FILTERED_TWIST,
     GRIPPER_OPENING,
     JOINT_STATES,
+    OBJECT_POSE,
     TASK_STATUS,
 )
 from we_common.node_main import spin_node
@@ -70,6 +72,7 @@ class SimRobotNode(Node):
 
         self._joint_pub = self.create_publisher(JointState, JOINT_STATES, _QOS_DEPTH)
         self._pose_pub = self.create_publisher(PoseStamped, EE_POSE, _QOS_DEPTH)
+        self._object_pub = self.create_publisher(PoseStamped, OBJECT_POSE, _QOS_DEPTH)
         self._opening_pub = self.create_publisher(Float64, GRIPPER_OPENING, _QOS_DEPTH)
         self._status_pub = self.create_publisher(String, TASK_STATUS, _QOS_DEPTH)
         # Reliable: it matches both reliable and best-effort subscribers.
@@ -165,6 +168,9 @@ class SimRobotNode(Node):
             build.joint_state(obs.joint_names, obs.joint_positions, obs.joint_velocities, stamp_ns)
         )
         self._pose_pub.publish(build.ee_pose(obs.ee_position, obs.ee_orientation, stamp_ns))
+        self._object_pub.publish(
+            build.object_pose(obs.object_position, obs.object_orientation, stamp_ns)
+        )
         self._opening_pub.publish(build.gripper_opening(obs.gripper_opening))
         status = messages.task_status_json(tick.status, self._session.episode, self._sim.seed)
         self._status_pub.publish(build.task_status(status))

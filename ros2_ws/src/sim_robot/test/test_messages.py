@@ -72,6 +72,16 @@ def test_ee_pose_is_the_tool_pose_in_the_base_frame(obs):
     assert (q.x, q.y, q.z, q.w) == (1.0, 0.0, 0.0, 0.0)
 
 
+def test_object_pose_is_the_objects_base_pose_in_the_base_frame():
+    yawed = (0.0, 0.0, 0.2588190451, 0.9659258263)  # 30 degrees about z
+    msg = BUILD.object_pose(np.array([0.55, -0.15, 0.1]), np.array(yawed), STAMP_NS)
+    assert msg.header.frame_id == BASE_FRAME
+    assert msg.header.stamp == BUILD.time(STAMP_NS)
+    p, q = msg.pose.position, msg.pose.orientation
+    assert (p.x, p.y, p.z) == (0.55, -0.15, 0.1)
+    assert (q.x, q.y, q.z, q.w) == yawed
+
+
 def test_gripper_opening_is_the_finger_distance(obs):
     assert BUILD.gripper_opening(obs.gripper_opening).data == 0.042
 
@@ -124,6 +134,7 @@ def test_rclpy_builder_builds_rclpy_messages_of_the_output_types():
     assert {topic: BUILD.message_class(kind) for topic, kind in OUTPUT_TYPES.items()} == {
         "/joint_states": JointState,
         "ee_pose": PoseStamped,
+        "object_pose": PoseStamped,
         "gripper_opening": Float64,
         "task_status": String,
         "camera/image_raw": Image,

@@ -24,6 +24,7 @@ from we_common.interfaces import (
     FILTERED_TWIST,
     GRIPPER_OPENING,
     JOINT_STATES,
+    OBJECT_POSE,
     SIM_CAMERA_FRAME,
     TASK_STATUS,
 )
@@ -35,7 +36,9 @@ FAST = [Parameter("real_time_factor", value=100.0)]
 def probe(make_node):
     node = make_node("probe", namespace=DEFAULT_NAMESPACE)
     got = {"pose": [], "joints": [], "opening": [], "status": [], "image": [], "clock": []}
+    got["object"] = []
     node.create_subscription(PoseStamped, EE_POSE, got["pose"].append, 10)
+    node.create_subscription(PoseStamped, OBJECT_POSE, got["object"].append, 10)
     node.create_subscription(JointState, JOINT_STATES, got["joints"].append, 10)
     node.create_subscription(Float64, GRIPPER_OPENING, got["opening"].append, 10)
     node.create_subscription(String, TASK_STATUS, got["status"].append, 10)
@@ -67,6 +70,23 @@ def test_node_publishes_pose_joints_opening_and_status(make_node, probe, spin_un
     status = json.loads(got["status"][-1].data)
     assert status["done"] is False
     assert status["episode"] == 0
+
+
+def test_node_publishes_the_object_pose_each_tick_with_the_ee_pose(make_node, probe, spin_until):
+    make_node(SimRobotNode, namespace=DEFAULT_NAMESPACE, parameter_overrides=FAST)
+    got = probe.got
+    assert spin_until(lambda: len(got["object"]) >= 5 and len(got["pose"]) >= 5)
+    obj = got["object"][-1]
+    assert obj.header.frame_id == BASE_FRAME
+    p, q = obj.pose.position, obj.pose.orientation
+    # upright in its holder at (0.55, -0.15): its centre of mass half its 18 cm above the floor
+    assert (p.x, p.y) == (pytest.approx(0.55, abs=0.01), pytest.approx(-0.15, abs=0.01))
+    assert p.z == pytest.approx(0.01 + 0.09, abs=0.01)
+    assert q.x**2 + q.y**2 + q.z**2 + q.w**2 == pytest.approx(1.0)
+    assert abs(q.x) < 0.05  # upright: at most a yaw
+    assert abs(q.y) < 0.05
+    stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in got["pose"]}
+    assert (obj.header.stamp.sec, obj.header.stamp.nanosec) in stamps  # the same tick's stamp
 
 
 def test_filtered_twist_moves_the_end_effector(make_node, probe, spin_until):

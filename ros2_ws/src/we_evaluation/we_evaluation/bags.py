@@ -51,6 +51,7 @@ from we_common.interfaces import (
     HUMAN_GRIPPER,
     HUMAN_TWIST,
     JOINT_STATES,
+    OBJECT_POSE,
     ROBOT_GRIPPER,
     ROBOT_TWIST,
     TASK_STATUS,
@@ -130,12 +131,14 @@ def write_episode_bag(result: EpisodeResult, path: str | Path) -> Path:
             messages.append((now, _TOPIC[FILTERED_GRIPPER], float64_msg(float(trace.u_con[k, 6]))))
             messages.append((now, _TOPIC[FILTER_DEBUG], debug_msg(trace.debug[k])))
         pose = _SIM.ee_pose(trace.ee_position[k], trace.ee_orientation[k], after)
+        obj = _SIM.object_pose(trace.object_position[k], trace.object_orientation[k], after)
         joints = _SIM.joint_state(
             trace.joint_names, trace.joint_positions[k], trace.joint_velocities[k], after
         )
         messages += [
             (after, _TOPIC[CLOCK], _SIM.clock(after)),
             (after, _TOPIC[EE_POSE], pose),
+            (after, _TOPIC[OBJECT_POSE], obj),
             (after, _TOPIC[GRIPPER_OPENING], _SIM.gripper_opening(trace.gripper_opening[k])),
             (after, _TOPIC[JOINT_STATES], joints),
             (after, _TOPIC[TASK_STATUS], _SIM.task_status(trace.status[k])),
