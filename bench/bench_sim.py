@@ -21,6 +21,7 @@ against the wall clock (``value``, judged against the goal) and against this pro
 (``cpu_value``, what an unshared core gives), with the 1-minute load average. Set
 ``OPENBLAS_NUM_THREADS=1`` for the steadiest figures (the simulator avoids LAPACK already).
 Missed goals are reported with ``"pass": false``; the exit status is 0 unless something crashed.
+``--quick`` runs one episode, one repeat, one seed per success rate and 3 resets (seconds).
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def real_time_factor(sim: PandaSim, episodes: int, repeats: int) -> None:
          **{"pass": best_wall >= 20.0})  # fmt: skip
 
 
-def tick_costs(sim: PandaSim) -> None:
+def tick_costs(sim: PandaSim, seeds: int = 3) -> None:
     planner = Planner(PlannerConfig(goal_noise=0.0))
     ticks, plans, physics = [], [], []
     stepper = p.stepSimulation
@@ -93,7 +94,7 @@ def tick_costs(sim: PandaSim) -> None:
         physics.append(time.perf_counter() - start)
         return result
 
-    for seed in range(3):
+    for seed in range(seeds):
         obs = sim.reset(seed)
         planner.reset(seed)
         while not sim.status.done:
@@ -126,9 +127,9 @@ def tick_costs(sim: PandaSim) -> None:
     emit(name="sim.planner_step", steps=len(plans), **_percentiles_us(plans))
 
 
-def reset_and_camera(sim: PandaSim) -> None:
+def reset_and_camera(sim: PandaSim, seeds: int = 20) -> None:
     resets, images = [], []
-    for seed in range(20):
+    for seed in range(seeds):
         start = time.perf_counter()
         sim.reset(seed)
         resets.append(time.perf_counter() - start)
@@ -157,11 +158,14 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=5, help="episodes per real-time run")
     parser.add_argument("--repeats", type=int, default=3, help="real-time runs (best counts)")
     parser.add_argument("--seeds", type=int, default=50, help="seeds per success-rate figure")
+    parser.add_argument("--quick", action="store_true", help="tiny sizes (seconds)")
     args = parser.parse_args()
+    if args.quick:
+        args.episodes, args.repeats, args.seeds = 1, 1, 1
     with PandaSim(SimConfig()) as sim:
         real_time_factor(sim, args.episodes, args.repeats)
-        tick_costs(sim)
-        reset_and_camera(sim)
+        tick_costs(sim, 1 if args.quick else 3)
+        reset_and_camera(sim, 3 if args.quick else 20)
         success_rates(args.seeds)
 
 
