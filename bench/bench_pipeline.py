@@ -12,24 +12,31 @@ Prints one JSON object per line, each with a ``name``:
 * ``pipeline.relay_node.60hz``: the same at 60 Hz through a node that only forwards
   ``human_twist`` to ``filtered_twist`` (rclpy's SingleThreadedExecutor, as every node here): the
   floor that rclpy and Fast DDS set, so the filter's own share is the difference.
-* ``pipeline.camera_to_filtered``: the four nodes and the recorder as ``we_pipeline`` runs them
-  (:mod:`we_bringup.runner`, the hand video made from the hand photographs, ``output_stamp:=human``
-  so that each filtered twist carries its camera frame's stamp); latency = filtered twist
-  received here minus that stamp: frame read, MediaPipe, the hop to the filter, its step, the hop
-  here. Goal: p99 <= 40 ms.
-* ``pipeline.sim_real_time_factor``: in the same run, control ticks of ``sim_robot`` (one
-  ``ee_pose`` each, 60 Hz of simulated time) per wall-clock second over the window, divided by 60;
-  with each process's CPU share over the window (``cpu_percent``, from /proc). Goal: >= 0.99.
+* ``pipeline.live.model`` and ``pipeline.live.hand``: ``we_pipeline`` as ``make demo`` runs it
+  (the runner, the recorder, the episode supervisor, sim_robot's 320x240 camera at 10 Hz for the
+  episode video), with the model operator for 2 episodes (``--quick``: 1) and with the hand
+  tracker on the generated hand video for 40 s (``--quick``: not run), then from its bag and
+  logs: ``sim_real_time_factor`` (simulated seconds per wall second over the running part of
+  each episode: from the supervisor's episode records with the model operator, whose nodes run
+  on the simulation's clock, from ``task_status`` against the recorder's receive times with the
+  hand tracker; goal >= 0.99),
+  ``fell_behind_warnings`` (sim_robot's log; goal 0), ``operator_rate_hz`` (``hand_tracked``,
+  one per operator step, on the run's clock; goal >= 0.95 x 30 Hz) and ``answered_share`` (human
+  twists the filter answered, from the bag summary's pairs; goal 1.0), with the receive latency
+  p99.
 
 Every figure depends on what else runs: the lines carry the 1-minute load average and the number
 of cores. Missed goals are reported with ``"pass": false``; the exit status is 1 only when a
-process failed (did not start, or exited with a status other than 0 after SIGINT).
+process failed (did not start, or exited with a status other than 0 after SIGINT). ``--quick``
+runs the model operator's single episode only (about 30 s on a quiet machine).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
 import threading
@@ -42,16 +49,14 @@ from we_common.dds import isolate
 DDS = isolate()  # before rclpy reads the environment: no packet leaves this machine
 
 import rclpy  # noqa: E402
-from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
+from geometry_msgs.msg import TwistStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from we_bringup.pipeline import NAMESPACE, PIPELINE  # noqa: E402
 from we_bringup.runner import (  # noqa: E402
     ProcessCommand,
     ProcessGroup,
-    RunOptions,
     node_command,
-    prepare,
 )
 
 FRAME = "panda_link0"
@@ -62,6 +67,8 @@ WARMUP_MESSAGES = 50
 PIPELINE_WARMUP_S = 6.0  # after the first filtered twist: discovery done, MediaPipe warm
 PIPELINE_WINDOW_S = 20.0
 STARTUP_TIMEOUT_S = 60.0
+LIVE_TIMEOUT_S = 600.0
+OPERATOR_HZ = 30.0  # hand_tracker's source_fps and sim_operator's rate_hz
 
 
 def wait_until(predicate, timeout_s: float) -> bool:
@@ -239,98 +246,113 @@ def bench_nodes(work: Path) -> bool:
 # ---------------------------------------------------------------------- the whole pipeline
 
 
-def cpu_seconds(pid: int) -> float | None:
-    """User plus system CPU time of process ``pid`` (s), None when it is gone."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def bag_rates(out: Path, operator: str) -> dict[str, object]:
+    """The rates of a ``we_pipeline`` run from its bag and logs (see the module docstring)."""
+    from we_bags.bag_io import bag_topics, read_bag
+    from we_bringup.summary import summarize_bag
 
-
-def bench_pipeline(work: Path) -> bool:
-    options = RunOptions(out=work / "pipeline", parameters={"we_filter": {"output_stamp": "human"}})
-    prepared = prepare(options)
-    latencies: list[int] = []
-    ticks: list[float] = []
-    measuring = threading.Event()
-
-    def on_filtered(msg: TwistStamped) -> None:
-        if measuring.is_set():
-            latencies.append(time.time_ns() - stamp_ns(msg))
-
-    def on_pose(_msg: PoseStamped) -> None:
-        if measuring.is_set():
-            ticks.append(time.monotonic())
-
-    seen_filtered = threading.Event()
-    with ProcessGroup(prepared.commands, env=prepared.env, log_dir=prepared.log_dir) as group:
-        probe = Probe("bench_pipeline_probe")
-        try:
-            probe.node.create_subscription(
-                TwistStamped,
-                "filtered_twist",
-                lambda msg: (seen_filtered.set(), on_filtered(msg)),
-                100,
-            )
-            probe.node.create_subscription(PoseStamped, "ee_pose", on_pose, 100)
-            group.start()
-            if not seen_filtered.wait(STARTUP_TIMEOUT_S):
-                emit(name="pipeline.camera_to_filtered", error="no filtered twist", **machine())
-                return False
-            time.sleep(PIPELINE_WARMUP_S)
-            pids = {label: group.process(label).pid for label in group.running()}
-            cpu0 = {label: cpu_seconds(pid) for label, pid in pids.items()}
-            wall0 = time.monotonic()
-            measuring.set()
-            time.sleep(PIPELINE_WINDOW_S)
-            measuring.clear()
-            wall = time.monotonic() - wall0
-            cpu1 = {label: cpu_seconds(pid) for label, pid in pids.items()}
-        finally:
-            probe.close()
-            reports = group.stop(
-                prepared.node_labels, report=lambda line: print(line, file=sys.stderr)
-            )
-            if prepared.recorder_label is not None:
-                reports += group.stop([prepared.recorder_label])
-    cpu = {
-        label: round(100.0 * (cpu1[label] - cpu0[label]) / wall, 1)
-        for label in pids
-        if cpu0[label] is not None and cpu1[label] is not None
+    bag = out / "bag"
+    summary = summarize_bag(bag)
+    status_topic = f"{NAMESPACE}/task_status"
+    spans: dict[
+        int, list[float]
+    ] = {}  # episode -> [first log s, first elapsed, last log s, last elapsed]
+    types = bag_topics(bag)
+    for record in read_bag(bag, {status_topic: types[status_topic]}):
+        status = json.loads(record.msg.data)
+        t, elapsed = record.log_time_ns / 1e9, float(status["elapsed"])
+        span = spans.setdefault(int(status["episode"]), [t, elapsed, t, elapsed])
+        if not (status.get("success") or status.get("failed")):
+            span[2], span[3] = t, elapsed
+    simulated = sum(s[3] - s[1] for s in spans.values())
+    wall = sum(s[2] - s[0] for s in spans.values())
+    ended = [
+        e for e in json.loads((out / "summary.json").read_text())["episodes"] if e.get("wall_s")
+    ]
+    clock = "sim" if operator == "model" else "wall"
+    if clock == "sim":  # the bag's log times are simulated: the supervisor's wall time instead
+        simulated = sum(e["duration_s"] for e in ended)
+        wall = sum(e["wall_s"] for e in ended)
+    log = (out / "logs" / "sim_robot.log").read_text(errors="replace")
+    human = summary.topic("human_twist")
+    tracked = summary.topic("hand_tracked")
+    return {
+        "clock": clock,
+        "sim_real_time_factor": round(simulated / wall, 3) if wall > 0 else None,
+        "fell_behind_warnings": log.count("fell "),
+        "operator_rate_hz": round(tracked.rate_hz, 2) if tracked else None,
+        "human_twist_rate_hz": round(human.rate_hz, 2) if human else None,
+        "human_twists": summary.human_twists,
+        "answered_share": round(1.0 - summary.unpaired_human / summary.human_twists, 4)
+        if summary.human_twists
+        else None,
+        "receive_latency_p99_ms": round(summary.receive_latency.p99_ms, 2),
     }
-    stats = latency_stats(latencies)
+
+
+def bench_live(work: Path, operator: str, quick: bool) -> bool:
+    """``we_pipeline`` as ``make demo`` runs it (the model operator: episodes; the hand
+    tracker: a duration on the generated hand video), then its rates."""
+    out = work / f"live_{operator}"
+    argv = [str(Path(sys.executable).parent / "we_pipeline"), "--out", str(out), "--seed", "0"]
+    if operator == "model":
+        argv += ["--episodes", "1" if quick else "2"]
+    else:
+        argv += ["--operator", "hand", "--duration", "15" if quick else "40"]
+    started = time.monotonic()
+    load0 = os.getloadavg()[0]
+    try:
+        result = subprocess.run(
+            argv, capture_output=True, text=True, timeout=LIVE_TIMEOUT_S, check=False
+        )
+    except subprocess.TimeoutExpired:
+        emit(name=f"pipeline.live.{operator}", error=f"no end in {LIVE_TIMEOUT_S:g} s", **machine())
+        return False
+    wall = time.monotonic() - started
+    if result.returncode != 0 or not (out / "bag").is_dir():
+        tail = (result.stderr or result.stdout).strip().splitlines()[-3:]
+        emit(name=f"pipeline.live.{operator}", error=f"status {result.returncode}: {tail}")
+        return False
+    rates = bag_rates(out, operator)
+    checks = {
+        "sim": (rates["sim_real_time_factor"] or 0.0) >= 0.99,
+        "no_fell_behind": rates["fell_behind_warnings"] == 0,
+        "operator": (rates["operator_rate_hz"] or 0.0) >= 0.95 * OPERATOR_HZ,
+        "filter_answers_all": rates["answered_share"] == 1.0,
+    }
+    episodes = [line for line in result.stdout.splitlines() if ": episode " in line]
     emit(
-        name="pipeline.camera_to_filtered",
-        filtered_twists=len(latencies),
-        window_s=round(wall, 2),
-        **stats,
-        goal_p99_ms=40.0,
+        name=f"pipeline.live.{operator}",
+        wall_s=round(wall, 1),
+        **rates,
+        operator_goal_hz=OPERATOR_HZ,
+        episodes=[line.split(": ", 1)[1] for line in episodes],
+        checks=checks,
+        load_1min_before=round(load0, 2),
         **machine(),
-        **{"pass": bool(stats["p99_ms"] <= 40.0)},
+        **{"pass": all(checks.values())},
     )
-    factor = len(ticks) / CONTROL_HZ / wall
-    emit(
-        name="pipeline.sim_real_time_factor",
-        value=round(factor, 3),
-        ticks=len(ticks),
-        window_s=round(wall, 2),
-        cpu_percent=cpu,
-        goal=0.99,
-        **machine(),
-        **{"pass": bool(factor >= 0.99)},
-    )
-    failed = [r for r in reports if not r.clean]
-    if failed:
-        emit(name="pipeline.processes", error="; ".join(r.describe() for r in failed))
-    return not failed
+    return True
 
 
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a tiny run (about 30 s)")
+    parser.add_argument(
+        "--operator",
+        choices=("model", "hand", "both"),
+        default="both",
+        help="the operators of the live runs (default both)",
+    )
+    args = parser.parse_args()
+    operators = ("model", "hand") if args.operator == "both" else (args.operator,)
     with tempfile.TemporaryDirectory(prefix="bench_pipeline_") as tmp:
         work = Path(tmp)
-        ok = bench_nodes(work)
-        ok = bench_pipeline(work) and ok
+        ok = True
+        if not args.quick:
+            ok = bench_nodes(work)
+        for operator in operators if not args.quick else operators[:1]:
+            ok = bench_live(work, operator, args.quick) and ok
     return 0 if ok else 1
 
 

@@ -25,6 +25,7 @@ from we_bringup.runner import (
     find_params_file,
     main,
     node_command,
+    options_from_args,
     parse_args,
     prepare,
 )
@@ -469,3 +470,18 @@ def test_bad_input_is_one_error_line_and_status_2_before_anything_starts(
     assert err[0].startswith("we_pipeline: error: ")
     assert message in err[0]
     assert not out.exists()  # nothing prepared, nothing started
+
+
+@pytest.mark.parametrize(
+    ("arguments", "sim_time"),
+    [
+        ([], True),
+        (["--operator", "hand"], False),
+        (["--clock", "wall"], False),
+        (["--operator", "hand", "--use-sim-time"], True),
+    ],
+)
+def test_the_model_operator_runs_on_the_simulation_clock_and_the_hand_on_the_wall_clock(
+    arguments, sim_time
+):
+    assert options_from_args(parse_args(arguments)).use_sim_time is sim_time

@@ -95,6 +95,11 @@ class EpisodeRecord:
     def success(self) -> bool:
         return self.outcome == "success"
 
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second over the episode (sim_robot's pace)."""
+        return self.duration_s / self.wall_s if self.wall_s > 0 else math.nan
+
     def to_dict(self) -> dict[str, Any]:
         """The record as summary.json's ``episodes`` entry (NaN as None: JSON has no NaN)."""
 
@@ -108,6 +113,7 @@ class EpisodeRecord:
             "outcome": self.outcome,
             "duration_s": self.duration_s,
             "wall_s": self.wall_s,
+            "real_time_factor": plain(self.real_time_factor),
             "steps": self.steps,
             "unanswered": self.unanswered,
             "cosine_distance_eq7": plain(self.cosine_distance_eq7),
@@ -236,7 +242,8 @@ def format_progress(record: EpisodeRecord, total: int | None, mode: str) -> str:
 
     return (
         f"episode {record.index + 1}{of} ({mode}, seed {record.seed}): {record.outcome} in "
-        f"{record.duration_s:.1f} s (wall {record.wall_s:.1f} s), Eq. 7 cosine distance "
+        f"{record.duration_s:.1f} s (wall {record.wall_s:.1f} s, {record.real_time_factor:.2f}x "
+        f"real time), Eq. 7 cosine distance "
         f"{number(record.cosine_distance_eq7)}, Eq. 8 acceptance "
         f"{number(record.action_acceptance_eq8)} ({record.steps} filter steps)"
     )

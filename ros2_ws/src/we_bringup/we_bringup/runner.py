@@ -2,18 +2,36 @@
 
 Usage::
 
-    we_pipeline [--duration S] [--out DIR] [--overwrite] [--video PATH|INDEX] [--hands DIR]
-                [--mode MODE] [--no-loop] [--gui] [--use-sim-time] [--param NODE:NAME:=VALUE]
-                [--no-record] [--no-isolate]
+    we_pipeline [--operator {model,hand}] [--episodes N] [--duration S] [--mode MODE]
+                [--seed S] [--out DIR] [--overwrite] [--video PATH | --camera INDEX]
+                [--hands DIR] [--no-loop] [--gui] [--clock {sim,wall}]
+                [--param NODE:NAME:=VALUE] [--no-record] [--no-scene-video] [--no-isolate]
     we_pipeline --summarize BAG
 
-It starts the nodes of :data:`we_bringup.pipeline.PIPELINE` (and the recorder ``we_record``) as
-child processes with the arguments ``ros2 run`` would pass (:func:`node_command`), runs for
-``--duration`` seconds or until Ctrl-C / SIGTERM, stops them (:meth:`ProcessGroup.stop`: SIGINT,
-SIGTERM to what still runs 15 s later, SIGKILL 5 s after that, each escalation printed), checks
-every exit status and prints the summary of the bag (:mod:`we_bringup.summary`). Files, under
-``--out`` (default ``out/pipeline``): ``bag/`` (rosbag2, mcap), ``logs/<process>.log`` (each
-process's stdout and stderr), ``hand.avi`` (the generated hand video) and ``summary.json``.
+It starts the nodes of the operator's pipeline (:data:`we_bringup.pipeline.OPERATORS`: ``model``,
+the default, runs sim_operator; ``hand`` runs hand_tracker on ``--video``, ``--camera`` or a
+video generated from the hand photographs) and the recorder ``we_record`` as child processes
+with the arguments ``ros2 run`` would pass (:func:`node_command`). An episode supervisor
+(:mod:`we_bringup.supervisor`, an rclpy node in this process) prints one line per ended episode
+(outcome, duration, real-time factor, Eq. 7, Eq. 8) and resets the nodes (their ``~/reset``)
+for the next one, each with the next seed. The run ends after ``--episodes`` episodes, after
+``--duration`` wall-clock seconds, on Ctrl-C / SIGTERM, or when a node dies (named, status 1);
+then it stops the processes (:meth:`ProcessGroup.stop`: SIGINT, SIGTERM to what still runs 15 s
+later, SIGKILL 5 s after that, each escalation printed), checks every exit status and prints the
+summary of the bag (:mod:`we_bringup.summary`). Files, under ``--out`` (default
+``out/pipeline``): ``bag/`` (rosbag2, mcap), ``logs/<process>.log`` (each process's stdout and
+stderr), ``episodes.mp4`` (sim_robot's camera, :mod:`we_bringup.episode_video`),
+``plots/episode_<n>.png`` (:mod:`we_bringup.episode_plot`), ``hand.avi`` (the generated hand
+video) and ``summary.json`` (its ``episodes``: outcome, duration, Eq. 7, Eq. 8 of each).
+
+Clock (``--clock``): with the model operator every node follows sim_robot's ``/clock`` by
+default, so a machine too slow for real time slows the whole loop alike (the simulation still
+runs paced by the wall clock, its real-time factor in each progress line); with the hand
+tracker, whose camera runs in real time, the system clock.
+
+Bad input (a ``--video`` that does not exist or that OpenCV cannot decode, ``--episodes 0``,
+``--video`` or ``--camera`` without ``--operator hand``) is one error line and exit status 2,
+before anything starts.
 
 Executables come from the ament index (``<prefix>/lib/<package>/<executable>``, a sourced colcon
 install), else from the directory of this interpreter (a venv with the packages pip-installed),
@@ -29,7 +47,8 @@ echo``, Foxglove) on that domain see the pipeline.
 Children run in their own session (a Ctrl-C in the terminal reaches only the runner, which then
 stops them in order: the nodes, then the recorder, so the bag holds their last messages) and get
 SIGTERM from the kernel if the runner dies (``PR_SET_PDEATHSIG``). Exit status: 0 when every
-process exited 0 and the bag (if recorded) was summarised; 1 otherwise; 2 for a usage error.
+process exited 0 and the bag (if recorded) was summarised; 1 otherwise (a node died, a reset
+failed, no task_status arrived); 2 for a usage error.
 """
 
 from __future__ import annotations
@@ -74,6 +93,7 @@ __all__ = [
     "find_params_file",
     "main",
     "node_command",
+    "options_from_args",
     "parse_args",
     "prepare",
 ]
@@ -85,6 +105,8 @@ SIGTERM_TIMEOUT_S = 5.0
 SIGKILL_TIMEOUT_S = 5.0
 POLL_S = 0.05
 _PR_SET_PDEATHSIG = 1
+# The simulated operator and arm share the simulation's clock; a person's hand is real time.
+DEFAULT_CLOCK = {"model": "sim", "hand": "wall"}
 FIRST_STATUS_TIMEOUT_S = 120.0  # PyBullet, MediaPipe and DDS discovery on a loaded 2-core machine
 RESET_TIMEOUT_S = 10.0
 # Nodes with a ``seed`` parameter (episode k uses seed + k), which --seed sets.
@@ -905,7 +927,20 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--gui", action="store_true", help="open the PyBullet window")
     parser.add_argument(
-        "--use-sim-time", action="store_true", help="sim_robot publishes /clock, all follow it"
+        "--clock",
+        choices=("sim", "wall"),
+        default=None,
+        help="sim: sim_robot publishes /clock and every node follows it, so a machine too slow "
+        "for real time slows the whole loop alike instead of the arm alone (default with "
+        "--operator model); wall: every node on the system clock (default with --operator hand: "
+        "a person acts in real time)",
+    )
+    parser.add_argument(
+        "--use-sim-time",
+        dest="clock",
+        action="store_const",
+        const="sim",
+        help="the same as --clock sim",
     )
     parser.add_argument(
         "--param",
@@ -997,18 +1032,12 @@ def _usage_problem(args: argparse.Namespace) -> str | None:
     return None
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_args(argv)
-    if args.summarize is not None:
-        return _summarize(args.summarize, None)
-    problem = _usage_problem(args)
-    if problem is not None:
-        print(f"{PROG}: error: {problem}", file=sys.stderr)
-        return 2
+def options_from_args(args: argparse.Namespace) -> RunOptions:
+    """The :class:`RunOptions` of parsed (and checked) arguments."""
     parameters: dict[str, dict[str, ParameterValue]] = {}
     for node, name, value in args.param:
         parameters.setdefault(node, {})[name] = value
-    options = RunOptions(
+    return RunOptions(
         out=args.out,
         operator=args.operator,
         video=str(args.camera) if args.camera is not None else args.video,
@@ -1016,7 +1045,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         mode=args.mode,
         loop=args.loop,
         gui=args.gui,
-        use_sim_time=args.use_sim_time,
+        use_sim_time=(args.clock or DEFAULT_CLOCK[args.operator]) == "sim",
         record=args.record,
         isolate=args.isolate,
         overwrite=args.overwrite,
@@ -1025,6 +1054,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         seed=args.seed,
         scene_video=args.scene_video,
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.summarize is not None:
+        return _summarize(args.summarize, None)
+    problem = _usage_problem(args)
+    if problem is not None:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+        return 2
+    options = options_from_args(args)
     stop_flag = StopFlag.install()
     try:
         return run(options, args.duration, stop_flag=stop_flag)
