@@ -1,5 +1,5 @@
 # The README's commands. Everything is set up from scratch with python3, pip and make only.
-#   make demo   the main job (closed-loop evaluation of every filter mode)
+#   make demo   the main job: two live WE episodes over ROS, then we, mda and passthrough offline
 #   make test   lint, Dockerfile lint, colcon build + colcon test of a copy of ros2_ws/src outside
 #               the repository, pytest tests/
 #   make bench  benchmarks, one JSON object per line
@@ -31,23 +31,31 @@ $(STAMP): requirements.txt constraints.txt requirements-mediapipe.txt $(SETUPS)
 	$(PY) -c "import rclpy"
 	touch $(STAMP)
 
-# A short live run of the four nodes as processes (15 s, its bag summary printed), the scripted
-# scenarios of the filters alone and the figures Fig. 2 and |e_c| = e_b (seconds), then the
-# closed-loop evaluation of every mode
-# (7 modes x 30 episodes; the whole target took 7 min 50 s on 2 cores), whose Table-I-style table closes the output.
+# Shared control, live and then offline (at most 3 minutes on 2 cores after set-up):
+# 1. two live WE episodes over ROS: the simulated operator, robot_policy, we_filter and sim_robot
+#    as separate processes, episode after episode (one progress line each: outcome, duration,
+#    Eq. 7, Eq. 8); out/demo/live: episodes.mp4 (sim_robot's camera), plots/episode_<n>.png,
+#    summary.json, bag/, logs/;
+# 2. the offline comparison of we, mda and passthrough, 10 episodes each, sim_robot's 60 s time
+#    limit; out/demo/offline: table.md (printed last), summary.json, figures.
+# The full Table I: make table1.
 demo: setup
-	$(VENV)/bin/we_pipeline --duration 15 --out out/demo/pipeline --overwrite
-	$(VENV)/bin/we_demo --out out/demo/scenarios
-	$(VENV)/bin/we_figures --out out/demo/figures
-	$(VENV)/bin/we_eval --out out/demo
+	$(VENV)/bin/we_pipeline --operator model --episodes 2 --mode we --seed 0 \
+		--out out/demo/live --overwrite
+	$(VENV)/bin/we_eval --modes we mda passthrough --episodes 10 --seed 0 --time-limit 60 \
+		--out out/demo/offline --no-bags
 
-# The live pipeline: hand_tracker (on a video made from the hand photographs), robot_policy,
-# we_filter and sim_robot as separate processes in /teleop, every topic recorded; stopped after
-# DURATION seconds, then the summary of the bag. Output in out/pipeline (bag/, logs/, hand.avi,
-# summary.json), replaced on each run. E.g. make pipeline DURATION=60
-DURATION ?= 20
+# The live pipeline: an operator (OPERATOR=model, the simulated one; OPERATOR=hand: hand_tracker on
+# a video made from the hand photographs), robot_policy, we_filter and sim_robot as separate
+# processes in /teleop, every topic recorded; EPISODES episodes (the nodes reset between them),
+# then the summary of the bag, the episode video and plots. Output in out/pipeline (bag/, logs/,
+# episodes.mp4, plots/, summary.json), replaced on each run. E.g. make pipeline EPISODES=5 MODE=mda
+EPISODES ?= 2
+MODE     ?= we
+OPERATOR ?= model
 pipeline: setup
-	$(VENV)/bin/we_pipeline --duration $(DURATION) --out out/pipeline --overwrite
+	$(VENV)/bin/we_pipeline --operator $(OPERATOR) --episodes $(EPISODES) --mode $(MODE) \
+		--out out/pipeline --overwrite
 
 lint: setup
 	$(VENV)/bin/ruff check .
