@@ -14,6 +14,7 @@ from we_common.geometry import clamp_norm
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
 from we_filter.limiter import MAX_STEP_S, vector_norm
+from we_filter.output_state import State
 from we_filter.parameters import SessionConfig
 from we_filter.session import (
     DEBUG_ROWS,
@@ -1335,3 +1336,112 @@ def test_the_gripper_repeats_its_command_and_ends_with_three_zeros():
     ]
     assert grippers[:3] == [(T0 + 51 * MS, 0.02), (T0 + 101 * MS, 0.02), (T0 + 151 * MS, 0.02)]
     assert grippers[3:] == [(T0 + 201 * MS, 0.0), (T0 + 211 * MS, 0.0), (T0 + 221 * MS, 0.0)]
+
+
+# ---------------------------------------------------------------- operator presence (issue 18)
+
+
+def drive(s: FilterSession, start: int, end: int, human=FAST, robot=R) -> list:
+    """Human and robot twists every 33 ms and ticks every 10 ms from start to end, as the node
+    sees them: the (time, twist) published, in order."""
+    humans = [(t, "human") for t in range(start, end, 33 * MS)]
+    ticks = [(t, "tick") for t in range(start + 5 * MS, end, WATCHDOG_NS)]
+    out = []
+    for t, kind in sorted(humans + ticks):
+        if kind == "human":
+            s.on_robot_twist(tw(t, robot), t)
+            res = s.on_human_twist(tw(t, human), t)
+        else:
+            res = s.tick(t)
+        if res.twist is not None:
+            out.append((t, res.twist.twist))
+    return out
+
+
+def test_ocip_robot_substitutes_the_planners_twist_for_a_zero_human_twist_while_present():
+    s = defaults(mode="ocip_robot", max_output_gap_s=1.0)
+    s.on_hand_tracked(True, T0)
+    out = drive(s, T0 + MS, T0 + 300 * MS, human=np.zeros(6))
+    np.testing.assert_allclose(out[-1][1], R)  # the baseline's rule: the operator is there
+
+
+@pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough", "we_numeric"])
+def test_hand_tracked_false_stops_every_mode_and_keeps_it_stopped(mode):
+    s = defaults(mode=mode)
+    human = np.zeros(6) if mode == "ocip_robot" else R  # ocip_robot: the planner's twist alone
+    moving = drive(s, T0 + MS, T0 + 200 * MS, human=human)
+    assert vector_norm(moving[-1][1][:3]) > 0.05
+    t = T0 + 201 * MS
+    first = s.on_hand_tracked(False, t)
+    assert vector_norm(first.twist.twist[:3]) < vector_norm(moving[-1][1][:3])
+    after = drive(s, t + MS, t + S, human=human)
+    first_zero = next(k for k, (_, v) in enumerate(after) if not v.any())
+    assert after[first_zero][0] - t <= RAMP_NS + 2 * WATCHDOG_NS
+    assert all(not v.any() for _, v in after[first_zero:])
+    assert_rate_bounded([(t, first.twist.twist), *after], start=moving[-1])
+    assert s.state("twist") is State.STOPPED
+    assert s.counters["presence_stops"] == 1
+    report = s.diagnostics(t + S)
+    assert report.level == 0
+    assert ("operator_present", "false") in report.key_values()
+
+
+def test_the_next_fresh_human_input_after_hand_tracked_true_moves_the_arm_again():
+    s = defaults(mode="passthrough")
+    drive(s, T0 + MS, T0 + 200 * MS)
+    s.on_hand_tracked(False, T0 + 201 * MS)
+    drive(s, T0 + 202 * MS, T0 + 500 * MS)
+    s.on_hand_tracked(True, T0 + 500 * MS)
+    t = T0 + 501 * MS
+    s.on_robot_twist(tw(t, R), t)
+    out = s.on_human_twist(tw(t, FAST), t)
+    assert out.twist.twist.any()
+    assert s.state("twist") is State.FOLLOWING
+
+
+def test_a_session_never_told_of_presence_keeps_the_deadman_alone():
+    s = defaults(mode="ocip_robot")
+    assert s.operator_present is None
+    out = drive(s, T0 + MS, T0 + 300 * MS, human=np.zeros(6))
+    assert out[-1][1].any()
+    assert s.counters["presence_stops"] == 0
+
+
+# ---------------------------------------------------------------- pause (issue 18)
+
+
+def test_pause_ramps_to_zero_and_holds_whatever_the_inputs_do():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    motion = up_to_speed(s)
+    t = motion[-1][0] + 5 * MS
+    first = s.pause(t)
+    assert 0.0 < vector_norm(first.twist.twist[:3]) < vector_norm(FAST[:3])
+    assert s.paused
+    after = drive(s, t + MS, t + S)
+    first_zero = next(k for k, (_, v) in enumerate(after) if not v.any())
+    assert len(after) == first_zero + 3  # the final zeros, then nothing for any input
+    assert after[first_zero][0] - t <= RAMP_NS + 2 * WATCHDOG_NS
+    assert_rate_bounded([(t, first.twist.twist), *after], start=motion[-1])
+    assert s.state("twist") is State.PAUSED
+    assert ("output_state_twist", "PAUSED") in s.diagnostics(t + S).key_values()
+    assert ("paused", "true") in s.diagnostics(t + S).key_values()
+
+
+def test_resume_lets_the_next_fresh_human_input_move_the_arm():
+    s = defaults(mode="passthrough", robot_timeout_s=5.0)
+    t = up_to_speed(s)[-1][0]
+    s.pause(t + MS)
+    drive(s, t + 2 * MS, t + 500 * MS)
+    s.resume(t + 500 * MS)
+    assert not s.paused
+    assert s.state("twist") is State.IDLE
+    out = s.on_human_twist(tw(t + 501 * MS, FAST), t + 501 * MS)
+    assert out.twist.twist.any()
+
+
+def test_start_paused_starts_paused_until_resumed():
+    s = defaults(mode="passthrough", start_paused=True)
+    assert s.paused
+    assert s.on_human_twist(tw(T0 + MS, FAST), T0 + MS).twist is None
+    s.resume(T0 + 2 * MS)
+    assert s.on_human_twist(tw(T0 + 3 * MS, FAST), T0 + 3 * MS).twist.twist.any()

@@ -166,8 +166,8 @@ class FilterSession:
         self._retired_solver = NumericStats()  # of numeric filters a reconfigure replaced
         self._reported = dict(self._ctx.counters)
         self._present: bool | None = None  # hand_tracked; None: never told (the dead-man alone)
-        if config.start_paused:
-            self.pause(0)
+        for channel in self._channels if config.start_paused else ():
+            stage.pause(channel, self._ctx, 0)  # IDLE to PAUSED: no output, no time
 
     # ------------------------------------------------------------------ configuration
 

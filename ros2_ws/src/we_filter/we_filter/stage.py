@@ -250,18 +250,17 @@ def tick(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
         if not st.ramping:  # after an early stop's zero: its final zeros go on
             out = _merge(out, _final_zero(ch, ctx, now_ns))
         return _merge(out, events=events)
+    if st.state is State.FOLLOWING and stops.early_stop_due(ch, ctx.timeouts, now_ns):
+        return _stop_early(ch, ctx, now_ns, now_ns, ch.frame)
+    st.fire(Event.TICK, now_ns)
     if st.ramping:
-        st.fire(Event.TICK, now_ns)
         return ramp(ch, ctx, now_ns, now_ns, ch.frame)
     if st.state is State.FOLLOWING:
-        if stops.early_stop_due(ch, ctx.timeouts, now_ns):
-            return _stop_early(ch, ctx, now_ns, now_ns, ch.frame)
         target = st.target
         if target is None and _repeat_due(ch, ctx, now_ns):
             target = st.command
         if target is None:
             return NOTHING
-        st.fire(Event.TICK, now_ns)
         limited = ch.limit(ch.clamp(target, ctx.config)[0], now_ns, ctx.config)
         if stops.early_stop_due(ch, ctx.timeouts, now_ns, limited.command):
             return _stop_early(ch, ctx, now_ns, now_ns, ch.frame)
@@ -276,7 +275,6 @@ def _final_zero(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
     st = ch.state
     if not st.zeros_left or st.sent_ns is None or now_ns - st.sent_ns < _ZERO_REPEAT_NS:
         return NOTHING
-    st.fire(Event.TICK, now_ns)
     st.zero_repeated()
     return send(ch, ctx, ch.zeros(), now_ns, now_ns, ch.frame)
 

@@ -18,7 +18,11 @@ Topics (node-relative names of :mod:`we_common.interfaces`; the launch file uses
   (std_msgs/Float64MultiArray, one per filter step: rows ``e_R, e_c, W_c, accepted`` by columns
   of the channel's DOFs, labelled in ``layout.dim``; see ``FilterDebug.layout``) and
   ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz);
-* service ``~/reset`` (std_srvs/Trigger): filter state back to zero.
+* in: ``hand_tracked`` (std_msgs/Bool, sensor-data QoS): false, the operator is absent, stops
+  every channel as the dead-man does, in every mode; never received, the dead-man alone;
+* service ``~/reset`` (std_srvs/Trigger): filter state back to zero;
+* service ``~/pause`` (std_srvs/SetBool): true stops the output with the stop ramp and keeps it
+  stopped whatever the inputs do, false resumes (``start_paused`` starts paused).
 """
 
 from __future__ import annotations
@@ -31,8 +35,15 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from std_srvs.srv import Trigger
-from we_common.interfaces import DIAGNOSTICS, FILTER_DEBUG, FILTERED_GRIPPER, FILTERED_TWIST
+from std_msgs.msg import Bool
+from std_srvs.srv import SetBool, Trigger
+from we_common.interfaces import (
+    DIAGNOSTICS,
+    FILTER_DEBUG,
+    FILTERED_GRIPPER,
+    FILTERED_TWIST,
+    HAND_TRACKED,
+)
 from we_common.node_main import spin_node
 from we_common.parameters import declare_parameters
 
@@ -74,6 +85,7 @@ class WEFilterNode(Node):
             raise
         self._build = MessageBuilder.for_rclpy()
         self._status_name = status_name(self.get_name())
+        self._hardware_id = self.get_fully_qualified_name()
 
         command_qos = output_qos(config.output_reliable)
         publishers = {
@@ -89,6 +101,7 @@ class WEFilterNode(Node):
         self._debug_pub = publishers[FILTER_DEBUG]
         self._diagnostics_pub = publishers[DIAGNOSTICS]
         self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(SetBool, "~/pause", self._on_pause)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -101,6 +114,7 @@ class WEFilterNode(Node):
                 self._input_callback(topic, reader(msgtype)),
                 qos_profile_sensor_data,
             )
+        self.create_subscription(Bool, HAND_TRACKED, self._on_hand_tracked, qos_profile_sensor_data)
         self.get_logger().info(
             f"filtering in mode {config.mode!r}, frame {config.frame_id or '(first seen)'!r}, "
             f"output limiter {config.max_linear_accel} m/s^2, {config.max_angular_accel} rad/s^2 "
@@ -139,7 +153,23 @@ class WEFilterNode(Node):
 
     def _on_diagnostics(self) -> None:
         report = self._session.diagnostics(self._now_ns())
-        self._diagnostics_pub.publish(self._build.diagnostics(report, self._status_name))
+        self._diagnostics_pub.publish(
+            self._build.diagnostics(report, self._status_name, self._hardware_id)
+        )
+
+    def _on_hand_tracked(self, msg: Bool) -> None:
+        self._run(lambda now: self._session.on_hand_tracked(bool(msg.data), now))
+
+    def _on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        if request.data:
+            self._run(self._session.pause)
+            response.message = "paused: stopping with the stop ramp; holding until resumed"
+        else:
+            self._run(self._session.resume)
+            response.message = "resumed: the next fresh human input moves the arm"
+        response.success = True
+        self.get_logger().info(response.message)
+        return response
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self._session.reset()
