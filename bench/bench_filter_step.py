@@ -4,7 +4,8 @@ Prints one JSON object per line, each with a ``name``:
 
 * ``filter_step.departure`` (every DOF rejected, Eq. 6 solved 7 times: the goal workload) and
   ``filter_step.stream`` (a random-walk mix, about 38% rejected): median and 90th percentile of
-  one 7-DOF ``WEFilter.step`` (µs), goal median < 20 µs;
+  one 7-DOF ``WEFilter.step`` (µs), goal median <= 15 µs (issue 18: "the core step is back at or
+  below 15 µs"), with the 1-minute load average beside it (the machine may be shared);
 * ``filter_step.scipy_reference``: the same steps solved literally: Eq. 5 per DOF, then Eq. 6 by
   ``scipy.optimize.minimize_scalar(method="bounded")`` maximising ``W_c`` per rejected DOF over
   the interval the constraints allow (between h and r, ``|e_c| <= e_b``, i.e.
@@ -15,13 +16,16 @@ Prints one JSON object per line, each with a ``name``:
   goal >= 1e7.
 
 Both implementations are timed in the same run on the same inputs, in interleaved blocks so
-that the load of a shared machine affects both. Exit status 1 only when the two disagree (a
+that the load of a shared machine affects both. ``--quick``: a tenth of the steps and batch
+steps (a few seconds; the figures are noisier). Exit status 1 only when the two disagree (a
 correctness failure); missed speed goals are reported with ``"pass": false``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -31,6 +35,7 @@ from scipy.optimize import minimize_scalar
 from we_filter import WEFilter
 
 DOF = 7
+GOAL_MEDIAN_US = 15.0
 SEED = 20240501
 M_R, M_H, E_B, TOL = 0.5, 0.5, 1.0, 0.01
 
@@ -160,8 +165,10 @@ def report(
         steps=len(fast),
         median_us=round(median_fast, 3),
         p90_us=round(float(np.percentile(fast, 90)) / 1e3, 3),
-        goal_median_us=20.0,
-        **{"pass": median_fast < 20.0},
+        goal_median_us=GOAL_MEDIAN_US,
+        load_1min=round(os.getloadavg()[0], 2),
+        cores=os.cpu_count(),
+        **{"pass": median_fast <= GOAL_MEDIAN_US},
     )
     emit(
         name=f"filter_step.{workload}.scipy_reference",
@@ -179,21 +186,25 @@ def report(
     return worst < agree
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="tiny sizes (a few seconds)")
+    quick = parser.parse_args(argv).quick
+    steps = 2_000 if quick else 20_000
     f = WEFilter(DOF, m_r=M_R, m_h=M_H, e_bound=E_B, tolerance=TOL)
     H, R = stream(200)
     for k in range(200):  # warm-up
         f.step(H[k], R[k])
-    ok = report("departure", *time_departures(f, 20_000), goal=True)
+    ok = report("departure", *time_departures(f, steps), goal=True)
     ok &= report(
-        "departure_default_xatol", *time_departures(f, 20_000, xatol=1e-5), goal=False, agree=1e-4
+        "departure_default_xatol", *time_departures(f, steps, xatol=1e-5), goal=False, agree=1e-4
     )
     calls[0] = 0
-    ok &= report("stream", *time_stream(f, 20_000), goal=False)
-    share = calls[0] / (20 * REF_PER_BLOCK * DOF)
+    ok &= report("stream", *time_stream(f, steps), goal=False)
+    share = calls[0] / (steps // BLOCK * REF_PER_BLOCK * DOF)
     emit(name="filter_step.stream.rejected_share", share=round(share, 3))
 
-    B, K = 10_000, 30
+    B, K = (10_000, 3) if quick else (10_000, 30)
     rng = np.random.default_rng(SEED + 1)
     HB, RB = rng.normal(0.0, 0.1, (K, B, DOF)), rng.normal(0.0, 0.1, (K, B, DOF))
     fb = WEFilter(DOF, m_r=M_R, m_h=M_H, e_bound=E_B, tolerance=TOL)

@@ -204,6 +204,32 @@ def test_batch_equals_independent_single_sessions(seqs, tol):
                 np.testing.assert_array_equal(getattr(rb, name)[b], getattr(rs, name))
 
 
+@settings(max_examples=150, deadline=None)
+@given(
+    seq=sequence,
+    tol=st.floats(1e-6, 0.3),
+    e_b=e_bound,
+    m_r=mass,
+    m_h=st.one_of(st.just(0.5), mass),
+    bounds=st.one_of(
+        st.none(),
+        st.tuples(st.floats(-1.0, 0.0, allow_subnormal=False), st.floats(0.0, 1.0)),
+    ),
+)
+def test_one_session_path_is_identical_to_the_vectorised_path(seq, tol, e_b, m_r, m_h, bounds):
+    # (dof,) inputs take the DOF-by-DOF float path, (1, dof) inputs the numpy path.
+    kwargs = {"m_r": m_r, "m_h": m_h, "e_bound": e_b, "tolerance": tol, "bounds": bounds}
+    one, vectorised = WEFilter(DOF, **kwargs), WEFilter(DOF, **kwargs)
+    for h, r in seq:
+        a, b = one.step(h, r), vectorised.step(h[None], r[None])
+        for name in ("u_con", "accepted", "e_r", "e_c", "effort"):
+            x, y = getattr(a, name), getattr(b, name)[0]
+            np.testing.assert_array_equal(x, y)
+            np.testing.assert_array_equal(np.signbit(x), np.signbit(y))  # zeros of one sign
+        for x, y in zip(one.state, vectorised.state, strict=True):
+            np.testing.assert_array_equal(x, y[0])
+
+
 def test_per_dof_tolerance_applies_to_each_component():
     f = WEFilter(2, tolerance=[0.0, 0.05])
     res = f.step([0.1, 0.1], [0.0, 0.0])

@@ -97,6 +97,11 @@ import numpy.typing as npt
 
 from we_filter.errors import WEFilterError
 
+try:  # the clip ufunc itself: np.clip's Python wrapper costs more than Eq. 6 on 7 DOF
+    from numpy._core.umath import clip as _clip  # numpy >= 2
+except ImportError:
+    from numpy.core.umath import clip as _clip
+
 __all__ = [
     "DEFAULT_TOLERANCE",
     "FilterResult",
@@ -110,6 +115,7 @@ DEFAULT_TOLERANCE: float = 0.01
 
 ArrayLike = npt.ArrayLike
 FloatArray = npt.NDArray[np.float64]
+_FLOAT64 = np.dtype(np.float64)
 BoolArray = npt.NDArray[np.bool_]
 
 
@@ -263,6 +269,9 @@ class _StatefulFilter:
         self._tol_positive: bool = bool((self.tolerance > 0.0).all())
         # Per-DOF constant arrays: array-array ufuncs are cheaper than array-scalar ones.
         self._zero: FloatArray = np.zeros(self.dof)
+        self._tol2: FloatArray = np.array([self.tolerance, self.tolerance])  # shaped like D0
+        self._tol_list: list[float] = self.tolerance.tolist()
+        self._k_r, self._k_h = 0.5 * self.m_r, 0.5 * self.m_h  # the Eq. 3 factors, as floats
         self._dof_shape: tuple[int] = (self.dof,)
         self._half_m_r: FloatArray = np.full(self.dof, 0.5 * self.m_r)
         self._half_m_h: FloatArray = np.full(self.dof, 0.5 * self.m_h)
@@ -274,13 +283,17 @@ class _StatefulFilter:
         self._shape: tuple[int, ...] | None = None
         self._h0 = self._r0 = self._c0 = self._E0 = self._zero
         self._D0: FloatArray = np.zeros((2, self.dof))  # [r0 - h0, c0 - h0]
+        # The same per DOF as floats, for WEFilter's DOF-by-DOF path: (r0 - h0, c0 - h0, E0).
+        self._prev: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * self.dof
+        self._one_session = self._tol_positive  # that path applies (see WEFilter.step)
 
     @property
     def state(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """Copies of ``(h0, r0, c0)``, or None before the first step (all zero)."""
         if self._shape is None:
             return None
-        return self._h0.copy(), self._r0.copy(), self._c0.copy()
+        h0, r0, c0 = (np.array(x, dtype=np.float64) for x in (self._h0, self._r0, self._c0))
+        return h0, r0, c0
 
     def _array(self, name: str, value: ArrayLike) -> FloatArray:
         """``value`` as a new float array ``(dof,)`` or ``(B, dof)``, finite, with -0.0 as +0.0.
@@ -323,6 +336,11 @@ class _StatefulFilter:
 
     def _inputs(self, u_h: ArrayLike, u_r: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Checked ``h, r`` and the stacked Eq. 2 denominators ``[den_R, den_c]`` of this step."""
+        h, r = self._checked(u_h, u_r)
+        return h, r, self._denominators()
+
+    def _checked(self, u_h: ArrayLike, u_r: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``h, r`` as new finite float arrays of the session's shape (else WEFilterError)."""
         h = self._array("u_h", u_h)
         r = self._array("u_r", u_r)
         if h.shape != r.shape:
@@ -332,10 +350,15 @@ class _StatefulFilter:
                 f"input shape {h.shape} differs from the session's shape {self._shape}; "
                 "call reset() before changing the batch size"
             )
-        # Eq. 2 denominators of e_R and e_c: tol added to the magnitude of r0 - h0 and c0 - h0,
-        # with their sign (+1 at +0.0; no stored difference is -0.0, inputs are normalised).
+        return h, r
+
+    def _denominators(self) -> FloatArray:
+        """The Eq. 2 denominators ``[den_R, den_c]`` of this step, stacked like ``D0``."""
+        # tol added to the magnitude of r0 - h0 and c0 - h0, with their sign (+1 at +0.0; no
+        # stored difference is -0.0, inputs are normalised).
         D0 = self._D0
-        return h, r, D0 + np.copysign(self.tolerance, D0)
+        tol = self._tol2 if D0.ndim == 2 else self.tolerance  # same shape: no broadcasting
+        return D0 + np.copysign(tol, D0)
 
     def _finish(
         self,
@@ -359,6 +382,7 @@ class _StatefulFilter:
         np.subtract(r, h, out=D[0])
         np.subtract(c, h, out=D[1])
         self._shape = h.shape
+        self._one_session = self._tol_positive and h.shape == self._dof_shape
         self._h0, self._r0, self._c0, self._D0, self._E0 = h, r, c, D, E
         return FilterResult._of(c.copy(), accepted, e_r, e_c, effort)
 
@@ -400,6 +424,11 @@ class WEFilter(_StatefulFilter):
         super().__init__(dof, m_r=m_r, m_h=m_h, tolerance=tolerance)
         self.e_bound: float = _finite_scalar("e_bound", e_bound, minimum=0.0, strict=False)
         self.bounds: tuple[FloatArray, FloatArray] | None = _bounds(bounds, self.dof)
+        self._bound_lists: tuple[list[float], list[float]] | tuple[None, None] = (
+            (None, None)
+            if self.bounds is None
+            else (self.bounds[0].tolist(), self.bounds[1].tolist())
+        )
         self._e_b: FloatArray = np.full(self.dof, self.e_bound)
 
     def __repr__(self) -> str:
@@ -417,19 +446,82 @@ class WEFilter(_StatefulFilter):
         ``grad`` (a task-cost gradient, used by :class:`~we_filter.baselines.MIGFilter`) is
         accepted so that every filter has the same ``step`` signature, and ignored.
         """
-        h, r, den = self._inputs(u_h, u_r)
-        e_b = self._e_b
+        if (
+            self._one_session
+            and type(u_h) is np.ndarray
+            and type(u_r) is np.ndarray
+            and u_h.dtype is _FLOAT64
+            and u_r.dtype is _FLOAT64
+            and u_h.shape == self._dof_shape
+            and u_r.shape == self._dof_shape
+            # NaN*0 and inf*0 are NaN: one sum of two dot products checks both for finiteness
+            and not math.isnan(u_h.dot(self._zero) + u_r.dot(self._zero))
+        ):
+            return self._step_dof_by_dof(u_h, u_r)
+        h, r = self._checked(u_h, u_r)
+        if self._one_session and h.ndim == 1:
+            return self._step_dof_by_dof(h, r)
+        den = self._denominators()
         hr = h - r
         # Eq. 2: e_R = (h - r) / ((r0 - h0) + s*tol)
         e_r = hr / den[0] if self._tol_positive else self._ratio(hr, den[0])
-        accepted = np.abs(e_r) < e_b  # Eq. 5
+        accepted = np.abs(e_r) < self._e_b  # Eq. 5
         # |e_c| <= e_b  <=>  |h - c| <= rho = e_b (|c0 - h0| + tol) = e_b |den_c|  (Eq. 6)
-        rho = np.abs(den[1]) if self.e_bound == 1.0 else e_b * np.abs(den[1])
-        p = h - np.maximum(np.minimum(hr, rho), -rho)  # far end of F = [h, r] ∩ [h - rho, h + rho]
-        c = np.maximum(np.minimum(h, p), np.minimum(np.maximum(h, p), self._zero))  # Eq. 6
+        rho = np.abs(den[1]) if self.e_bound == 1.0 else self._e_b * np.abs(den[1])
+        p = h - _clip(hr, -rho, rho)  # far end of F = [h, r] ∩ [h - rho, h + rho]
+        c = _clip(self._zero, np.minimum(h, p), np.maximum(h, p))  # Eq. 6: the point of F nearest 0
         if self.bounds is not None:
             lower, upper = self.bounds
-            c = np.maximum(lower, np.minimum(c, upper))  # U wins when F ∩ U is empty
+            c = _clip(c, lower, upper)  # U wins when F ∩ U is empty
             accepted &= (h >= lower) & (h <= upper)
         np.copyto(c, h, where=accepted)  # Eq. 5: accepted components keep h
         return self._finish(h, r, c, accepted, den, e_r=e_r)
+
+    def _step_dof_by_dof(self, u_h: FloatArray, u_r: FloatArray) -> FilterResult:
+        """One session's step (finite ``(dof,)`` inputs, ``tol > 0``), DOF by DOF in Python
+        floats, as the paper writes it.
+
+        The same IEEE operations in the same order as the vectorised path of :meth:`step`, so the
+        results are identical (test_core checks it) wherever no difference of inputs overflows
+        (|x| < 8.9e307; beyond, NaN may propagate differently); for one 7-DOF session this costs
+        about half of the ~25 numpy calls of that path, each dearer than the arithmetic it does.
+        The comparisons here pick the same values as the path's min/max/clip calls, and no value
+        is ever -0.0 (``+ 0.0`` normalises the inputs, tol > 0), so no signed zero can differ.
+        """
+        e_b, k_r, k_h, equal = self.e_bound, self._k_r, self._k_h, self._equal_masses
+        lower, upper = self._bound_lists
+        rows = []
+        for i, (h, r, tol, (d_r0, d_c0, E0)) in enumerate(
+            zip(u_h.tolist(), u_r.tolist(), self._tol_list, self._prev, strict=True)
+        ):
+            h += 0.0  # -0.0 -> +0.0 (see _array)
+            r += 0.0
+            den_r = d_r0 + tol if d_r0 >= 0.0 else d_r0 - tol  # Eq. 2 denominators, s = +1 at 0
+            den_c = d_c0 + tol if d_c0 >= 0.0 else d_c0 - tol
+            hr = h - r
+            e_r = hr / den_r  # Eq. 2: e_R = (h - r) / ((r0 - h0) + s*tol)
+            accepted = -e_b < e_r < e_b  # Eq. 5: |e_R| < e_b
+            if lower is not None:
+                accepted = accepted and lower[i] <= h <= upper[i]
+            if accepted:
+                c = h
+            else:
+                rho = e_b * (den_c if d_c0 >= 0.0 else -den_c)  # |e_c| <= e_b <=> |h - c| <= rho
+                # F = [h, r] ∩ [h - rho, h + rho] is the segment from h to p (Eq. 6)
+                p = h - (rho if hr > rho else -rho if hr < -rho else hr)
+                # Eq. 6: the point of F = [lo, hi] nearest 0 (lo if lo > 0, hi if hi < 0, else 0)
+                if h <= p:
+                    c = h if h > 0.0 else p if p < 0.0 else 0.0
+                else:
+                    c = p if p > 0.0 else h if h < 0.0 else 0.0
+                if lower is not None:  # U wins when F ∩ U is empty
+                    c = lower[i] if c < lower[i] else upper[i] if c > upper[i] else c
+            E = k_r * (c * c + h * h) if equal else k_r * (c * c) + k_h * (h * h)
+            e_c = (h - c) / den_c  # Eq. 2 with c
+            # W_c = E0 - E is Eq. 3: m_R/2 (c0^2 - c^2) + m_H/2 (h0^2 - h^2)
+            rows.append((c, e_r, e_c, E0 - E, accepted, h, r, (r - h, c - h, E)))
+        c, e_r, e_c, effort, accepted, h, r, prev = zip(*rows, strict=True)
+        self._shape = self._dof_shape
+        self._h0, self._r0, self._c0, self._prev = h, r, c, list(prev)
+        u_con, e_r, e_c, effort = np.array((c, e_r, e_c, effort))
+        return FilterResult._of(u_con, np.array(accepted), e_r, e_c, effort)
