@@ -66,3 +66,28 @@ def test_a_non_number_parameter_is_refused_by_name(value):
 def test_a_value_the_filter_session_refuses_is_an_error_naming_the_parameter(changes, message):
     with pytest.raises(EvaluationError, match=message):
         make_filter_session("we", EpisodeSettings(**changes))
+
+
+def test_operator_params_replace_the_fields_of_every_profile():
+    from we_evaluation.episode import OPERATOR_PARAMETERS, operator_profile
+
+    assert {"tremor", "overspeed_rate", "overspeed_factor", "reaction_delay"} <= set(
+        OPERATOR_PARAMETERS
+    )
+    settings = EpisodeSettings(operator_params=(("tremor", 0.02), ("reaction_delay", 0.5)))
+    profile = operator_profile("aggressive", settings)
+    assert (profile.tremor, profile.reaction_delay, profile.name) == (0.02, 0.5, "aggressive")
+    assert operator_profile("careful", EpisodeSettings()).tremor == 0.004
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ((("jitter", 1.0),), "each name once, from reaction_delay"),
+        ((("tremor", 1.0), ("tremor", 2.0)), "each name once"),
+        ((("tremor", "x"),), "tremor='x' must be a number"),
+    ],
+)
+def test_bad_operator_params_are_refused_by_name(params, match):
+    with pytest.raises(EvaluationError, match=match):
+        EpisodeSettings(operator_params=params)

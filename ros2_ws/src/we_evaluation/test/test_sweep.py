@@ -167,3 +167,69 @@ def test_a_mode_without_a_filter_has_no_filter_values_in_its_row():
     assert [row[k] for k in ("tolerance", "tolerance_per_second", "e_bound", "m_r", "m_h")] == [
         None
     ] * 5
+
+
+def _operator_fake(spec: EpisodeSpec) -> EpisodeResult:
+    """Pass-through knocks the object over in episode 1 when the tremor is large; we never."""
+    knocked = (
+        spec.mode == "passthrough"
+        and spec.index == 1
+        and (dict(spec.settings.operator_params)["tremor"] > 0.01)
+    )
+    return EpisodeResult(
+        mode=spec.mode, index=spec.index, seed=spec.seed, profile=spec.profile,
+        success=not knocked, failure_reason="knocked_over" if knocked else "",
+        knocked_over=knocked, completion_time=None if knocked else 20.0, duration=20.0,
+        steps=600, cosine_distance_eq7=0.0 if spec.mode == "passthrough" else 0.01 * spec.index,
+        action_acceptance_eq8=1.0, per_dof_acceptance_eq5=1.0, regrasps=0, stalls=0,
+        clamped_steps=0, max_linear_step=0.2,
+    )  # fmt: skip
+
+
+def test_operator_axes_make_a_cell_per_value_and_mode():
+    config = SweepConfig(modes=("we", "passthrough"), operator_grid=(("tremor", (0.004, 0.02)),))
+    assert [(c.mode, c.operator_params) for c in config.cells] == [
+        ("we", (("tremor", 0.004),)),
+        ("passthrough", (("tremor", 0.004),)),
+        ("we", (("tremor", 0.02),)),
+        ("passthrough", (("tremor", 0.02),)),
+    ]
+
+
+def test_each_cell_is_compared_pair_by_pair_with_passthrough_at_the_same_operator_values():
+    config = SweepConfig(
+        modes=("we", "passthrough"), episodes=4, operator_grid=(("tremor", (0.004, 0.02)),)
+    )
+    rows = cell_rows(run_sweep(config, runner=_operator_fake, executor=LocalPoolExecutor(1)))
+    calm, noisy = rows[0], rows[2]
+    assert (calm["mode"], calm["operator_tremor"], noisy["operator_tremor"]) == ("we", 0.004, 0.02)
+    assert calm["vs_passthrough_knocked_over_diff"] == 0.0
+    assert calm["vs_passthrough_knocked_over_p"] == 1.0
+    # At the large tremor pass-through knocks episode 1 over and we does not: -1/4 in rate.
+    assert noisy["vs_passthrough_knocked_over_diff"] == pytest.approx(-0.25)
+    assert noisy["vs_passthrough_success_diff"] == pytest.approx(0.25)
+    assert noisy["vs_passthrough_cosine_distance_eq7_diff"] == pytest.approx(0.015)
+    assert rows[1]["vs_passthrough_success_diff"] is None  # pass-through itself
+
+
+def test_operator_param_values_are_checked_by_the_profile():
+    with pytest.raises(EvaluationError, match="overspeed_factor=0.5.*must be >= 1"):
+        SweepConfig(modes=("we",), operator_grid=(("overspeed_factor", (0.5,)),))
+
+
+def test_operator_param_argument_names_a_profile_field(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path / "o"), "--operator-param", "jitter=1,2"])
+    assert "NAME one of reaction_delay" in capsys.readouterr().err
+
+
+def test_the_sweep_table_shows_the_operator_values_and_the_differences_to_passthrough(tmp_path):
+    config = SweepConfig(
+        modes=("we", "passthrough"), episodes=4, operator_grid=(("tremor", (0.004, 0.02)),)
+    )
+    result = run_sweep(config, runner=_operator_fake, executor=LocalPoolExecutor(1))
+    write_sweep(result, tmp_path, plots=False)
+    lines = (tmp_path / "table.md").read_text().splitlines()
+    assert lines[2].startswith("| mode | tremor | tol | e_b | successes | knock-overs |")
+    assert lines[6].startswith("| we | 0.02 | 0.01 | 1 | 4/4 | 0 |")
+    assert "-0.250 [" in lines[6]

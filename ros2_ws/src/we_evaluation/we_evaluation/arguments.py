@@ -25,6 +25,10 @@ from we_evaluation.progress import ProgressBar
 
 T = TypeVar("T")
 
+#: ``--modes`` by default: every mode but the solver variants of ``we_numeric``
+#: (``we_numeric_eps*``, ``we_numeric_tc*``: the solver comparison, slow), which are named.
+DEFAULT_MODES: tuple[str, ...] = tuple(m for m in EPISODE_MODES if not m.startswith("we_numeric_"))
+
 __all__ = [
     "add_filter_arguments",
     "add_run_arguments",
@@ -114,9 +118,9 @@ def add_run_arguments(parser: argparse.ArgumentParser, *, episodes: int, what: s
         "--modes",
         nargs="+",
         type=names("mode", EPISODE_MODES),
-        default=[list(EPISODE_MODES)],
-        help="filter modes, space- or comma-separated (default: all of "
-        f"{', '.join(EPISODE_MODES)})",
+        default=[list(DEFAULT_MODES)],
+        help="filter modes, space- or comma-separated, of "
+        f"{', '.join(EPISODE_MODES)} (default: {', '.join(DEFAULT_MODES)})",
     )
     parser.add_argument(
         "--episodes",

@@ -46,7 +46,7 @@ import json
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -56,7 +56,7 @@ from robot_policy.planner import Planner, PlannerOutput
 from robot_policy.session import PolicySession
 from sim_operator.errors import SimOperatorError
 from sim_operator.operator import OperatorObservation, SimulatedOperator
-from sim_operator.profiles import profile_by_name
+from sim_operator.profiles import OperatorProfile, profile_by_name
 from sim_operator.task import OperatorTask, scene_task
 from sim_robot.config import SimConfig
 from sim_robot.errors import SimRobotError
@@ -82,6 +82,7 @@ from we_evaluation.tempering import burst_tempering
 __all__ = [
     "EPISODE_MODES",
     "FILTER_PARAMETERS",
+    "OPERATOR_PARAMETERS",
     "EpisodeResult",
     "EpisodeSettings",
     "EpisodeSpec",
@@ -93,6 +94,7 @@ __all__ = [
     "make_filter_session",
     "make_operator",
     "mode_filter_parameters",
+    "operator_profile",
     "operator_task",
     "run_episode",
     "task_cost_gradient",
@@ -104,6 +106,12 @@ BoolArray = npt.NDArray[np.bool_]
 
 #: The filter modes of ``we_filter`` plus ``autonomy`` (the robot alone, no operator).
 EPISODE_MODES: tuple[str, ...] = (*MODES, "autonomy")
+
+#: The simulated operator's numeric profile fields an evaluation may override
+#: (:attr:`EpisodeSettings.operator_params`).
+OPERATOR_PARAMETERS: tuple[str, ...] = tuple(
+    f.name for f in fields(OperatorProfile) if f.name not in ("name", "tracker")
+)
 
 #: The filter session's parameters an evaluation may set (:class:`EpisodeSettings`).
 FILTER_PARAMETERS: tuple[str, ...] = ("m_r", "m_h", "e_bound", "tolerance")
@@ -151,6 +159,12 @@ class EpisodeSettings:
             ``tol = tolerance_per_second / control_rate``, the same per-second disagreement at any
             control rate. Excludes ``tolerance``.
 
+        operator_params: ``(name, value)`` pairs that replace fields of every simulated
+            operator profile (:data:`OPERATOR_PARAMETERS`: e.g. ``tremor`` m/s, the hand's
+            jitter; ``overspeed_rate`` 1/s and ``overspeed_factor``, the over-fast bursts' rate
+            and size; ``reaction_delay`` s); empty: the profiles as they are. The profile checks
+            the values (:func:`operator_profile`).
+
     The four filter parameters go to the filter session of every mode that takes them
     (:func:`mode_filter_parameters`); the session checks their values
     (:func:`filter_session_config`).
@@ -168,8 +182,19 @@ class EpisodeSettings:
     e_bound: float | None = None
     tolerance: float | None = None
     tolerance_per_second: float | None = None
+    operator_params: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
+        names = [name for name, _ in self.operator_params]
+        unknown = [n for n in names if n not in OPERATOR_PARAMETERS]
+        if unknown or len(set(names)) != len(names):
+            raise EvaluationError(
+                f"operator_params {list(self.operator_params)!r}: each name once, from "
+                f"{', '.join(OPERATOR_PARAMETERS)}"
+            )
+        for name, value in self.operator_params:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise EvaluationError(f"operator parameter {name}={value!r} must be a number")
         for name in (*FILTER_PARAMETERS, "tolerance_per_second"):
             value = getattr(self, name)
             if value is not None and not (
@@ -792,6 +817,18 @@ def operator_task(first: Observation) -> OperatorTask:
     return scene_task(first.object_position, first.bin_position)
 
 
+def operator_profile(name: str, settings: EpisodeSettings) -> OperatorProfile:
+    """The operator profile ``name`` with ``settings.operator_params`` in place of its fields.
+
+    Raises:
+        EvaluationError: an unknown profile, or a value the profile refuses (named).
+    """
+    try:
+        return replace(profile_by_name(name), **dict(settings.operator_params))
+    except SimOperatorError as err:
+        raise EvaluationError(f"operator profile {name!r}: {err}") from err
+
+
 def make_operator(
     spec: EpisodeSpec, settings: EpisodeSettings, first: Observation, rng: np.random.Generator
 ):
@@ -802,7 +839,7 @@ def make_operator(
         return RecordedOperator.from_bag(settings.operator_bag)
     try:
         return SimulatedOperator(
-            profile_by_name(spec.profile),
+            operator_profile(spec.profile, settings),
             operator_task(first),
             rng,
             settings.control_period,

@@ -28,6 +28,7 @@ from we_evaluation.episode import (
     EpisodeSpec,
     make_filter_session,
     mode_filter_parameters,
+    operator_profile,
     run_episode,
 )
 from we_evaluation.errors import EvaluationError
@@ -118,6 +119,8 @@ class ExperimentConfig:
         ):
             raise EvaluationError(f"scheduler={self.scheduler!r} must be a non-empty address")
         check_filter_parameters(self.modes, self.settings)
+        for profile in self.profiles:  # an operator value the profile refuses: refused here
+            operator_profile(profile, self.settings)
         for mode in self.modes:  # a bad value is refused here, not in a worker
             if mode != "autonomy":
                 make_filter_session(mode, self.settings)

@@ -64,6 +64,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import itertools
 import json
 import math
 import sys
@@ -82,13 +83,16 @@ from we_evaluation.arguments import (
     add_filter_arguments,
     add_run_arguments,
     check_out,
+    finite_float,
     flatten,
     note_ignored,
     run_command,
     settings_from,
     workers_of,
 )
+from we_evaluation.comparisons import paired_comparison
 from we_evaluation.episode import (
+    OPERATOR_PARAMETERS,
     EpisodeResult,
     EpisodeSettings,
     EpisodeSpec,
@@ -107,6 +111,7 @@ from we_evaluation.experiment import (
 )
 from we_evaluation.metrics import completion_time, metric_summary, success_rate
 from we_evaluation.plots import save_png
+from we_evaluation.provenance import provenance as run_provenance
 
 __all__ = [
     "SWEEP_METRICS",
@@ -155,6 +160,11 @@ class SweepCell:
     e_bound: float | None
     settings: EpisodeSettings
 
+    @property
+    def operator_params(self) -> tuple[tuple[str, float], ...]:
+        """The operator profile values the cell sets (``settings.operator_params``)."""
+        return self.settings.operator_params
+
 
 def _axis(name: str, values: Sequence[float]) -> tuple[float, ...]:
     values = tuple(float(v) for v in values)
@@ -180,6 +190,10 @@ class SweepConfig:
             ``tolerance``, ``tolerance_per_second`` and ``e_bound`` must be unset (the axes).
         workers: Local worker processes (>= 1), unused with ``scheduler``.
         scheduler: Address of a Dask distributed scheduler; ``None``: local processes.
+        operator_grid: ``(name, values)`` axes over the simulated operator's profile fields
+            (:data:`~we_evaluation.episode.OPERATOR_PARAMETERS`); every combination is a cell
+            for every mode, set on every profile of the cell.
+        seeds: Several base seeds instead of ``seed`` (every cell runs each).
 
     Raises:
         EvaluationError: a bad value (named), an axis no mode takes, or a value a filter refuses.
@@ -195,8 +209,17 @@ class SweepConfig:
     settings: EpisodeSettings = field(default_factory=EpisodeSettings)
     workers: int = 1
     scheduler: str | None = None
+    operator_grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    seeds: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "operator_grid",
+            tuple((name, _axis(name, values)) for name, values in self.operator_grid),
+        )
+        if self.settings.operator_params:
+            raise EvaluationError("settings operator_params must be unset: operator_grid sets them")
         if not self.modes:
             raise EvaluationError("at least one mode is needed")
         if self.tolerances and self.tolerances_per_second:
@@ -244,13 +267,25 @@ class SweepConfig:
             settings=cell.settings,
             record_index=None,
             scheduler=self.scheduler,
+            seeds=self.seeds,
         )
 
     def _make_cells(self) -> list[SweepCell]:
+        names = [name for name, _ in self.operator_grid]
+        combos = itertools.product(*(values for _, values in self.operator_grid))
+        return [
+            cell
+            for combo in combos
+            for cell in self._filter_cells(
+                replace(self.settings, operator_params=tuple(zip(names, combo, strict=True)))
+            )
+        ]
+
+    def _filter_cells(self, settings: EpisodeSettings) -> list[SweepCell]:
         cells = []
         for mode in self.modes:
             taken = mode_filter_parameters(mode)
-            base = replace(self.settings, **{n: None for n in ("m_r", "m_h") if n not in taken})
+            base = replace(settings, **{n: None for n in ("m_r", "m_h") if n not in taken})
             per_second = bool(self.tolerances_per_second)
             tolerances = self.tolerances_per_second if per_second else self.tolerances
             for e_bound in (self.e_bounds or (None,)) if "e_bound" in taken else (None,):
@@ -330,6 +365,7 @@ def cell_rows(result: SweepResult) -> list[dict[str, object]]:
         knocks = success_rate([r.knocked_over for r in episodes])
         times = completion_time([r.completion_time for r in episodes if r.success])
         row: dict[str, object] = {"mode": cell.mode, **_in_force(cell)}
+        row.update({f"operator_{name}": value for name, value in cell.operator_params})
         row.update(
             episodes=n,
             successes=success.successes,
@@ -351,8 +387,44 @@ def cell_rows(result: SweepResult) -> list[dict[str, object]]:
                         f"{name}_low": _num(s.low), f"{name}_high": _num(s.high)})  # fmt: skip
             if name in _LARGEST:
                 row[f"{name}_max"] = _num(max(values, default=None))
+        row.update(_against_passthrough(result, cell, episodes))
         rows.append(row)
     return rows
+
+
+#: The figures compared with pass-through in each cell (``vs_passthrough_<figure>_*`` columns).
+PASSTHROUGH_FIGURES: tuple[str, ...] = (
+    "success",
+    "knocked_over",
+    "cosine_distance_eq7",
+    "max_linear_step",
+)
+
+
+def _against_passthrough(
+    result: SweepResult, cell: SweepCell, episodes: Sequence[EpisodeResult]
+) -> dict[str, object]:
+    """The paired differences of the cell's episodes minus those of the ``passthrough`` cell
+    with the same operator values (:func:`~we_evaluation.comparisons.paired_comparison`), with
+    their bootstrap interval and p value (McNemar exact for the binary figures, Wilcoxon for
+    the others); empty values without such a cell or for pass-through itself."""
+    reference = None
+    if cell.mode != "passthrough":
+        for other, rs in zip(result.config.cells, result.results, strict=True):
+            if other.mode == "passthrough" and other.operator_params == cell.operator_params:
+                reference = rs
+                break
+    compared = None if reference is None else paired_comparison(episodes, reference)
+    out: dict[str, object] = {}
+    for name in PASSTHROUGH_FIGURES:
+        entry = None if compared is None else compared[name]
+        diff = {} if entry is None else entry["difference"]
+        p = None if entry is None else entry.get("mcnemar_p", entry.get("wilcoxon_p"))
+        out.update({f"vs_passthrough_{name}_diff": diff.get("mean"),
+                    f"vs_passthrough_{name}_low": diff.get("low"),
+                    f"vs_passthrough_{name}_high": diff.get("high"),
+                    f"vs_passthrough_{name}_p": p})  # fmt: skip
+    return out
 
 
 def _csv(rows: Sequence[dict[str, object]]) -> str:
@@ -367,7 +439,9 @@ def _csv(rows: Sequence[dict[str, object]]) -> str:
 def _episode_rows(result: SweepResult) -> list[dict[str, object]]:
     return [
         {"cell": i, "tolerance": c.tolerance, "tolerance_per_second": c.tolerance_per_second,
-         "e_bound": c.e_bound, **r.summary()}
+         "e_bound": c.e_bound, **{f"operator_{n}": v for n, v in c.operator_params},
+         **{k: json.dumps(v, sort_keys=True) if isinstance(v, dict) else v
+            for k, v in r.summary().items()}}
         for i, (c, rs) in enumerate(zip(result.config.cells, result.results, strict=True))
         for r in rs
     ]  # fmt: skip
@@ -385,6 +459,8 @@ def _config(result: SweepResult) -> dict[str, object]:
         "m_h": s.m_h,
         "episodes": cfg.episodes,
         "seed": cfg.seed,
+        "seeds": [cfg.seed] if cfg.seeds is None else list(cfg.seeds),
+        "operator_grid": {name: list(values) for name, values in cfg.operator_grid},
         "profiles": list(cfg.profiles),
         "control_rate_hz": s.control_rate,
         "time_limit_s": s.time_limit,
@@ -444,7 +520,13 @@ def _figures(rows: Sequence[dict[str, object]], per_second: bool) -> dict[str, F
     return figures
 
 
-def write_sweep(result: SweepResult, out: str | Path, *, plots: bool = True) -> list[Path]:
+def write_sweep(
+    result: SweepResult,
+    out: str | Path,
+    *,
+    plots: bool = True,
+    provenance: dict | None = None,
+) -> list[Path]:
     """Write ``sweep.csv``, ``episodes.csv``, ``sweep.json`` and (optionally) the PNG plots.
 
     Raises:
@@ -453,10 +535,17 @@ def write_sweep(result: SweepResult, out: str | Path, *, plots: bool = True) -> 
     out = Path(out)
     rows = cell_rows(result)
     texts = {
+        "table.md": sweep_table(result.config, rows),
         "sweep.csv": _csv(rows),
         "episodes.csv": _csv(_episode_rows(result)),
         "sweep.json": json.dumps(
-            {"schema": SWEEP_SCHEMA, "config": _config(result), "cells": rows}, indent=2
+            {
+                "schema": SWEEP_SCHEMA,
+                "config": _config(result),
+                "provenance": run_provenance() if provenance is None else provenance,
+                "cells": rows,
+            },
+            indent=2,
         )
         + "\n",
     }
@@ -475,6 +564,47 @@ def write_sweep(result: SweepResult, out: str | Path, *, plots: bool = True) -> 
     return paths
 
 
+def _cell(row: dict[str, object], name: str, digits: int) -> str:
+    diff = row[f"vs_passthrough_{name}_diff"]
+    if diff is None:
+        return ""
+    low, high, p = (row[f"vs_passthrough_{name}_{k}"] for k in ("low", "high", "p"))
+    shown_p = "n/a" if p is None else f"{p:.3f}" if p >= 0.001 else "<0.001"
+    return f"{diff:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}] p={shown_p}"
+
+
+def sweep_table(config: SweepConfig, rows: Sequence[dict[str, object]]) -> str:
+    """``table.md``: a row per cell, its operator values and bounds, its figures and its paired
+    differences to pass-through at the same operator values (bootstrap 95% interval; p: McNemar
+    exact for success and knock-overs, Wilcoxon for Eq. 7 and the largest step)."""
+    names = [name for name, _ in config.operator_grid]
+    seeds = [config.seed] if config.seeds is None else list(config.seeds)
+    head = ["mode", *names, "tol", "e_b", "successes", "knock-overs", "Eq. 7 mean",
+            "largest step lin (m/s)", "Δ success vs passthrough", "Δ knock-over rate",
+            "Δ Eq. 7", "Δ largest step lin"]  # fmt: skip
+    lines = [
+        f"# Sweep ({config.episodes} episodes per cell and seed, seeds "
+        f"{', '.join(map(str, seeds))}, profiles {', '.join(config.profiles)})",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for row in rows:
+        cells = [str(row["mode"]), *(f"{row[f'operator_{n}']:g}" for n in names),
+                 "" if row["tolerance"] is None else f"{row['tolerance']:g}",
+                 "" if row["e_bound"] is None else f"{row['e_bound']:g}",
+                 f"{row['successes']}/{row['episodes']}", str(row["knock_overs"]),
+                 "n/a" if row["cosine_distance_eq7_mean"] is None
+                 else f"{row['cosine_distance_eq7_mean']:.3f}",
+                 "n/a" if row["max_linear_step_max"] is None
+                 else f"{row['max_linear_step_max']:.3f}",
+                 _cell(row, "success", 3), _cell(row, "knocked_over", 3),
+                 _cell(row, "cosine_distance_eq7", 3),
+                 _cell(row, "max_linear_step", 3)]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``we_sweep`` argument parser."""
     parser = argparse.ArgumentParser(
@@ -487,15 +617,46 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_run_arguments(parser, episodes=DEFAULT_EPISODES, what="cell")
     add_filter_arguments(parser, grid=True)
+    parser.add_argument(
+        "--operator-param",
+        action="append",
+        default=[],
+        type=_operator_axis,
+        metavar="NAME=V1,V2,...",
+        help="an axis over a field of the simulated operator's profiles, set on every profile "
+        f"(repeatable; names: {', '.join(OPERATOR_PARAMETERS)}), e.g. tremor=0.004,0.016 "
+        "or overspeed_rate=0.02,0.3,1",
+    )
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG plots")
     return parser
+
+
+def _operator_axis(text: str) -> tuple[str, tuple[float, ...]]:
+    """``NAME=V1,V2,...`` of ``--operator-param``."""
+    name, sep, values = text.partition("=")
+    name = name.strip()
+    if not sep or name not in OPERATOR_PARAMETERS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected NAME=V1,V2,... with NAME one of {', '.join(OPERATOR_PARAMETERS)}"
+        )
+    try:
+        parsed = tuple(finite_float(v) for v in values.split(",") if v.strip())
+    except argparse.ArgumentTypeError as err:
+        raise argparse.ArgumentTypeError(f"{text!r}: {err}") from err
+    if not parsed:
+        raise argparse.ArgumentTypeError(f"{text!r}: no values")
+    return name, parsed
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``we_sweep``; returns the process exit code (2 for bad arguments)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    started = run_provenance(None if argv is None else [parser.prog, *argv])
     check_out(parser, args.out)
+    names = [name for name, _ in args.operator_param]
+    if len(set(names)) != len(names):
+        parser.error(f"--operator-param names a parameter twice: {names}")
     workers = workers_of(parser, args)
     try:
         config = SweepConfig(
@@ -509,6 +670,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             settings=settings_from(args),
             workers=workers,
             scheduler=args.scheduler,
+            operator_grid=tuple(args.operator_param),
+            seeds=None if args.seeds is None else tuple(args.seeds),
         )
     except EvaluationError as err:
         parser.error(str(err))
@@ -521,7 +684,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
 
     def finish(result: SweepResult) -> None:
-        paths = write_sweep(result, args.out, plots=not args.no_plots)
+        paths = write_sweep(result, args.out, plots=not args.no_plots, provenance=started)
         print(
             f"we_sweep: {len(cells)} cells in {result.wall_time:.1f} s; wrote "
             f"{', '.join(sorted(p.name for p in paths))} to {args.out}"

@@ -11,7 +11,9 @@ from we_filter.numeric import NumericWEFilter
 
 def test_modes_are_the_conventions_modes_and_the_numeric_reading():
     assert MODES == (
-        "we", "mda", "mda_per_dof", "mda_scaled", "ocip_robot", "mig", "passthrough", "we_numeric"
+        "we", "mda", "mda_per_dof", "mda_scaled", "ocip_robot", "mig", "passthrough", "we_numeric",
+        "we_numeric_eps1e-6", "we_numeric_eps1e-3", "we_numeric_tc", "we_numeric_tc_eps1e-6",
+        "we_numeric_tc_eps1e-3",
     )  # fmt: skip
 
 
@@ -94,6 +96,8 @@ def test_bad_numeric_parameter_raises_we_filter_error(params, match):
 
 def test_mode_parameters_lists_the_keywords():
     assert mode_parameters("we") == ("m_r", "m_h", "e_bound", "tolerance", "bounds")
-    assert mode_parameters("we_numeric") == ("m_r", "m_h", "e_bound", "tolerance", "epsilon")
+    assert mode_parameters("we_numeric") == (
+        "m_r", "m_h", "e_bound", "tolerance", "epsilon", "method"
+    )  # fmt: skip
     assert "post_rejection" in mode_parameters("mig")
     assert "post_rejection" not in mode_parameters("mda")

@@ -48,3 +48,19 @@ def test_mda_scaled_refuses_a_channel_it_has_no_scale_for():
 def test_weights_must_be_positive_and_one_per_dof():
     with pytest.raises(WEFilterError, match="weights must be 2 finite numbers > 0"):
         make_filter("mda", dof=2, weights=[1.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("mode", "method", "epsilon"),
+    [
+        ("we_numeric", "SLSQP", 0.0),
+        ("we_numeric_eps1e-6", "SLSQP", 1e-6),
+        ("we_numeric_eps1e-3", "SLSQP", 1e-3),
+        ("we_numeric_tc", "trust-constr", 0.0),
+        ("we_numeric_tc_eps1e-3", "trust-constr", 1e-3),
+    ],
+)
+def test_the_numeric_modes_fix_solver_and_epsilon(mode, method, epsilon):
+    f = make_filter(mode, dof=2)
+    assert f.method == method
+    np.testing.assert_array_equal(f.epsilon, [epsilon, epsilon])

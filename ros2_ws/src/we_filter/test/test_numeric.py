@@ -306,7 +306,7 @@ def test_scipy_is_imported_only_when_the_numeric_mode_is_built():
     code = (
         "import sys, we_filter, we_filter.session\n"
         "from we_filter.factory import MODES, make_filter\n"
-        "[make_filter(m).step([0.1] * 7, [0.2] * 7) for m in MODES if m != 'we_numeric']\n"
+        "[make_filter(m).step([0.1] * 7, [0.2] * 7) for m in MODES if 'numeric' not in m]\n"
         "before = any(k.split('.')[0] == 'scipy' for k in sys.modules)\n"
         "make_filter('we_numeric')\n"
         "print(before, 'scipy.optimize' in sys.modules)\n"

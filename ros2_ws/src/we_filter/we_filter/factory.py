@@ -16,7 +16,10 @@ Modes (docs/conventions.md):
 * ``mig``: :class:`~we_filter.baselines.MIGFilter`;
 * ``passthrough``: :class:`~we_filter.baselines.PassThrough`;
 * ``we_numeric``: :class:`~we_filter.numeric.NumericWEFilter`, Eq. 6 solved by SLSQP as the paper
-  describes it (a reading for comparison, slow; imports SciPy when built, no other mode does).
+  describes it (a reading for comparison, slow; imports SciPy when built, no other mode does);
+* ``we_numeric_eps1e-6``, ``we_numeric_eps1e-3``: the same with ``epsilon`` 1e-6 or 1e-3 in the
+  ``e_c`` denominator; ``we_numeric_tc``, ``we_numeric_tc_eps1e-6``, ``we_numeric_tc_eps1e-3``:
+  solved by SciPy's trust-constr instead of SLSQP (the paper names no solver; much slower).
 """
 
 from __future__ import annotations
@@ -64,6 +67,12 @@ _SPECS: dict[str, tuple[type, dict[str, Any]]] = {
     "mig": (MIGFilter, {}),
     "passthrough": (PassThrough, {}),
     "we_numeric": (NumericWEFilter, {}),
+    # The solver comparison: Eq. 6 with epsilon > 0 in the e_c denominator, and by trust-constr.
+    "we_numeric_eps1e-6": (NumericWEFilter, {"epsilon": 1e-6}),
+    "we_numeric_eps1e-3": (NumericWEFilter, {"epsilon": 1e-3}),
+    "we_numeric_tc": (NumericWEFilter, {"method": "trust-constr"}),
+    "we_numeric_tc_eps1e-6": (NumericWEFilter, {"method": "trust-constr", "epsilon": 1e-6}),
+    "we_numeric_tc_eps1e-3": (NumericWEFilter, {"method": "trust-constr", "epsilon": 1e-3}),
 }
 
 MODES: tuple[str, ...] = tuple(_SPECS)

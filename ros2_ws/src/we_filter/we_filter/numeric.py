@@ -75,7 +75,9 @@ from we_filter.errors import WEFilterError
 
 __all__ = [
     "FIXED_BY_BOUNDS",
+    "METHODS",
     "NOT_SOLVED",
+    "SOLVER_ERROR",
     "SOLVER_ATOL",
     "NumericResult",
     "NumericStats",
@@ -98,6 +100,13 @@ NOT_SOLVED: int = -1
 FIXED_BY_BOUNDS: int = -2
 """``NumericResult.status`` when ``u_H = u_R`` (only rejected with ``e_b = 0``): the box is one
 point and SciPy returns it without running SLSQP, ``converged`` telling whether it is feasible."""
+
+SOLVER_ERROR: int = -3
+"""``NumericResult.status`` when the solver raised (seen with trust-constr on an infinite
+constraint): the command is ``x0 = u_R``, not converged."""
+
+#: The SciPy methods of :class:`NumericWEFilter` (``method``).
+METHODS: tuple[str, ...] = ("SLSQP", "trust-constr")
 
 
 @dataclass(frozen=True)
@@ -178,6 +187,11 @@ class NumericWEFilter(_StatefulFilter):
         epsilon: ``epsilon`` (>= 0) added to the magnitude of the Eq. 4 denominator of the
             constraint, a scalar or one per DOF, in the DOF's unit (m/s, rad/s); 0 is the literal
             reading, under which the constraint degenerates after every accepted step.
+        method: the SciPy solver, one of :data:`METHODS`: ``"SLSQP"`` (the default) or
+            ``"trust-constr"`` (an interior-point / trust-region method, SciPy's defaults). The
+            paper names no solver. ``status`` is then trust-constr's (1: gradient, 2: step
+            tolerance met, 0: iteration limit); a solve that raises is reported with status
+            :data:`SOLVER_ERROR`, not converged, command ``x0 = u_R``.
 
     ``step`` takes ``(dof,)`` or ``(B, dof)`` arrays like :class:`~we_filter.core.WEFilter`'s and
     returns a :class:`NumericResult`; one SLSQP solve per rejected DOF, so it is slow (about a
@@ -194,8 +208,12 @@ class NumericWEFilter(_StatefulFilter):
         e_bound: float = 1.0,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
         epsilon: float | ArrayLike = 0.0,
+        method: str = "SLSQP",
     ) -> None:
         super().__init__(dof, m_r=m_r, m_h=m_h, tolerance=tolerance)
+        if method not in METHODS:
+            raise WEFilterError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+        self.method: str = method
         self.e_bound: float = _finite_scalar("e_bound", e_bound, minimum=0.0, strict=False)
         self.epsilon: FloatArray = _tolerance(epsilon, self.dof, "epsilon")
         self._e_b: FloatArray = np.full(self.dof, self.e_bound)
@@ -206,7 +224,7 @@ class NumericWEFilter(_StatefulFilter):
         return (
             f"NumericWEFilter(dof={self.dof}, m_r={self.m_r}, m_h={self.m_h}, "
             f"e_bound={self.e_bound}, tolerance={self.tolerance.tolist()}, "
-            f"epsilon={self.epsilon.tolist()})"
+            f"epsilon={self.epsilon.tolist()}, method={self.method!r})"
         )
 
     @property
@@ -291,13 +309,18 @@ class NumericWEFilter(_StatefulFilter):
         # reported through the exit mode and the result's flags, so their warnings are silenced.
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.filterwarnings("ignore", _OUTSIDE_BOUNDS, RuntimeWarning)
-            sol = self._minimize(
-                neg_effort,
-                np.array([r]),
-                method="SLSQP",
-                bounds=[(min(h, r), max(h, r))],
-                constraints=constraints,
-            )
+            if self.method != "SLSQP":  # trust-constr's notes on degenerate problems
+                warnings.simplefilter("ignore")
+            try:
+                sol = self._minimize(
+                    neg_effort,
+                    np.array([r]),
+                    method=self.method,
+                    bounds=[(min(h, r), max(h, r))],
+                    constraints=constraints,
+                )
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+                return r, False, SOLVER_ERROR  # reported, never a silent command
         x = float(sol.x[0])
         status = int(sol.get("status", FIXED_BY_BOUNDS))
         if not math.isfinite(x):  # never a NaN command: the initial value, reported as failed
