@@ -69,7 +69,8 @@ def figures(episodes: list[dict], duration_key: str) -> dict[str, object]:
 def live(work: Path, mode: str, episodes: int, seed: int, timeout_s: float) -> dict | None:
     out = work / f"live_{mode}"
     argv = [_bin("we_pipeline"), "--episodes", str(episodes), "--mode", mode, "--seed", str(seed)]
-    argv += ["--out", str(out), "--no-scene-video"]
+    # No camera: the video is not needed here, and its renders are the simulation's largest cost
+    argv += ["--out", str(out), "--no-scene-video", "--param", "sim_robot:camera_rate:=0.0"]
     started = time.monotonic()
     try:
         result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s)

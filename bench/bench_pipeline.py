@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -320,7 +321,7 @@ def bench_live(work: Path, operator: str, quick: bool) -> bool:
         "operator": (rates["operator_rate_hz"] or 0.0) >= 0.95 * OPERATOR_HZ,
         "filter_answers_all": rates["answered_share"] == 1.0,
     }
-    episodes = [line for line in result.stdout.splitlines() if ": episode " in line]
+    episodes = [x for x in result.stdout.splitlines() if re.match(r"we_pipeline: episode \d+/", x)]
     emit(
         name=f"pipeline.live.{operator}",
         wall_s=round(wall, 1),

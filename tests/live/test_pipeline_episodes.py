@@ -131,7 +131,11 @@ def test_a_node_that_dies_ends_the_run_naming_it_and_the_bag_stays_readable(tmp_
     if found is None:
         runner.finish(EXIT_TIMEOUT_S)
         pytest.fail(f"no process ids line:\n{runner.output()}")
-    time.sleep(5.0)  # let the recorder see the topics
+    sim_log = tmp_path / "logs" / "sim_robot.log"
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    while time.monotonic() < deadline and "Panda in PyBullet" not in _text(sim_log):
+        time.sleep(0.2)
+    time.sleep(5.0)  # the recorder subscribes once it sees the topics
     os.kill(int(found.group(1)), signal.SIGKILL)  # the runner's child, named by the runner
     status = runner.finish(EXIT_TIMEOUT_S + 60.0)
     assert status == 1, runner.output()
@@ -141,6 +145,13 @@ def test_a_node_that_dies_ends_the_run_naming_it_and_the_bag_stays_readable(tmp_
     summary = summarize_bag(tmp_path / "bag")
     assert summary.messages > 0
     assert summary.topic("task_status").count > 0
+
+
+def _text(path: Path) -> str:
+    try:
+        return path.read_text(errors="replace")
+    except OSError:
+        return ""
 
 
 def _processes_naming(text: str) -> list[int]:
