@@ -160,3 +160,13 @@ def test_an_unreachable_scheduler_fails_with_exit_code_1(tmp_path, capsys, monke
     assert main(argv) == 1
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_seeds_reach_the_experiment_and_the_default_modes_leave_out_the_solver_variants(
+    monkeypatch,
+):
+    config = _config_of(monkeypatch, ["--seeds", "3", "4"])
+    assert config.run_seeds == (3, 4)
+    assert "mda_per_dof" in config.modes
+    assert "mda_scaled" in config.modes
+    assert not any(m.startswith("we_numeric_") for m in config.modes)

@@ -136,7 +136,7 @@ def test_a_tiny_real_sweep_runs_from_the_command_line(tmp_path, capsys):
     assert main(argv) == 0
     err = capsys.readouterr().err
     assert "e_bound is ignored for mode mda" in err
-    assert "4 cells x 1 episodes = 4 episodes" in err
+    assert "4 cells x 1 episodes x 1 seed(s) = 4 episodes" in err
     with (out / "sweep.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [(r["mode"], r["tolerance"], r["e_bound"]) for r in rows] == [

@@ -130,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(written.table_text)
         print(f"we_eval: wrote {', '.join(sorted(p.name for p in written.paths))} to {args.out}")
 
-    total = len(config.modes) * config.episodes
+    total = len(config.modes) * config.episodes * len(config.run_seeds)
     run = partial(run_experiment, config)
     return run_command(parser.prog, total, args.quiet, lambda on: run(on_result=on), finish)
 

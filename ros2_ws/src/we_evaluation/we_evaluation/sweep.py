@@ -677,9 +677,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(str(err))
     note_ignored(parser.prog, ignored_filter_parameters(config.modes, config.representative))
     cells = config.cells
+    seeds = 1 if config.seeds is None else len(config.seeds)
     print(
-        f"we_sweep: {len(cells)} cells x {config.episodes} episodes = "
-        f"{len(cells) * config.episodes} episodes on {config.executor.description}",
+        f"we_sweep: {len(cells)} cells x {config.episodes} episodes x {seeds} seed(s) = "
+        f"{len(cells) * config.episodes * seeds} episodes on {config.executor.description}",
         file=sys.stderr,
     )
 
@@ -690,7 +691,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{', '.join(sorted(p.name for p in paths))} to {args.out}"
         )
 
-    total = len(cells) * config.episodes
+    total = len(cells) * config.episodes * seeds
     run = partial(run_sweep, config)
     return run_command(parser.prog, total, args.quiet, lambda on: run(on_result=on), finish)
 
