@@ -14,16 +14,20 @@ import pytest
 import yaml
 from hand_tracker.parameters import PARAMETERS as HAND_TRACKER
 from robot_policy.parameters import PARAMETERS as ROBOT_POLICY
+from sim_operator.parameters import PARAMETERS as SIM_OPERATOR
 from sim_robot.parameters import PARAMETERS as SIM_ROBOT
-from we_bringup.pipeline import PIPELINE
+from we_bringup.pipeline import MODEL_PIPELINE, PIPELINE
 from we_common.parameters import check_parameters
 from we_filter.parameters import PARAMETERS as WE_FILTER
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
-NODES = tuple(node.name for node in PIPELINE.nodes)
+# Both operators' pipelines: the hand tracker's and the simulated operator's.
+DESCRIPTIONS = {node.name: node for node in (*PIPELINE.nodes, *MODEL_PIPELINE.nodes)}
+NODES = tuple(DESCRIPTIONS)
 SPECS_OF_PACKAGE = {
     "hand_tracker": HAND_TRACKER,
     "robot_policy": ROBOT_POLICY,
+    "sim_operator": SIM_OPERATOR,
     "sim_robot": SIM_ROBOT,
     "we_filter": WE_FILTER,
 }
@@ -32,11 +36,11 @@ SPECS_OF_PACKAGE = {
 OTHER_FILES = ("generic.yaml", "panda.yaml", "servo_overlay.yaml")
 # Files that set every parameter of their node at its default (the others leave some to the
 # launch arguments, e.g. the hand tracker's source).
-AT_DEFAULTS = ("robot_policy", "sim_robot")
+AT_DEFAULTS = ("robot_policy", "sim_robot", "sim_operator")
 
 
 def _specs(node: str):
-    return SPECS_OF_PACKAGE[PIPELINE.node(node).package]
+    return SPECS_OF_PACKAGE[DESCRIPTIONS[node].package]
 
 
 def _parameters(node: str) -> dict:

@@ -393,6 +393,7 @@ SIM_OPERATOR = NodeDescription(
     package="sim_operator",
     executable="sim_operator_node",
     name="sim_operator",
+    params_file="sim_operator.yaml",
     bindings=(_SIM_TIME,),
 )
 
