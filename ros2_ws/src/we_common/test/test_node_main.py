@@ -44,6 +44,25 @@ def test_a_parameter_of_the_wrong_type_is_a_refused_start(capfd):
     assert "rate_hz" in capfd.readouterr().err
 
 
+def test_a_renamed_parameter_given_by_its_old_name_is_a_refused_start_naming_the_new(capfd):
+    from we_common.parameters import ParameterSpec, declare_parameters
+
+    spec = ParameterSpec("rate_hz", "double", 60.0, "Rate (Hz).", former_names=("fps",))
+
+    def node_with_a_renamed_parameter() -> Node:
+        node = Node("renamed")
+        declare_parameters(node, [spec])
+        return node
+
+    status = spin_node(
+        node_with_a_renamed_parameter, name="renamed", args=["x", "--ros-args", "-p", "fps:=30.0"]
+    )
+    err = capfd.readouterr().err
+    assert status == EXIT_REFUSED
+    assert "refusing to start: parameter 'fps' was renamed 'rate_hz'" in err
+    assert "Traceback" not in err
+
+
 def test_an_unlisted_error_is_not_disguised_as_a_refusal():
     with pytest.raises(RuntimeError, match="bug"):
         spin_node(lambda: (_ for _ in ()).throw(RuntimeError("bug")), name="demo", args=["demo"])

@@ -11,6 +11,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.parameter import Parameter
 from we_common.parameters import (
     ParameterSpec,
+    RenamedParameterError,
     check_parameter,
     check_parameters,
     declare_parameters,
@@ -297,3 +298,39 @@ def test_rclpy_refuses_a_start_up_value_of_the_wrong_type(make_node):
     node = make_node("typed", parameter_overrides=[Parameter("speed", value=1)])
     with pytest.raises(InvalidParameterTypeException):
         declare_parameters(node, [SPEED])
+
+
+# ---------------------------------------------------------------- renamed parameters
+
+RATE = ParameterSpec("rate_hz", "double", 30.0, "Rate (Hz).", (1.0, 100.0), former_names=("fps",))
+
+
+def test_a_spec_cannot_list_its_own_name_as_a_former_name():
+    with pytest.raises(ValueError, match="its own name is among its former names"):
+        ParameterSpec("rate_hz", "double", 30.0, "Rate.", former_names=("rate_hz",))
+
+
+def test_check_parameters_refuses_a_former_name_naming_the_new_one():
+    with pytest.raises(
+        MyError, match=r"^parameter 'fps' was renamed 'rate_hz': set rate_hz instead$"
+    ):
+        check_parameters([RATE], {"fps": 30.0}, MyError)
+
+
+def test_a_former_name_given_with_ros_args_is_refused_naming_the_new_one(make_node):
+    node = make_node("renamed_cli", cli_args=["--ros-args", "-p", "fps:=25.0"])
+    with pytest.raises(RenamedParameterError, match="'fps' was renamed 'rate_hz'"):
+        declare_parameters(node, [RATE])
+
+
+def test_a_former_name_in_a_params_file_is_refused_naming_the_new_one(make_node, tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    fps: 25.0\n")
+    node = make_node("renamed_file", cli_args=["--ros-args", "--params-file", str(params)])
+    with pytest.raises(RenamedParameterError, match="'fps' was renamed 'rate_hz'"):
+        declare_parameters(node, [RATE])
+
+
+def test_the_new_name_is_declared_as_usual(make_node):
+    node = make_node("renamed_new", cli_args=["--ros-args", "-p", "rate_hz:=25.0"])
+    assert declare_parameters(node, [RATE]) == {"rate_hz": 25.0}

@@ -24,6 +24,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from we_common.parameters import RenamedParameterError
+
 __all__ = ["CLEANUP_TIMEOUT_S", "EXIT_BAD_ARGUMENTS", "EXIT_REFUSED", "spin_node"]
 
 EXIT_REFUSED = 1
@@ -51,7 +53,11 @@ def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
     return timer
 
 
-_PARAMETER_REFUSALS = (InvalidParameterTypeException, InvalidParameterValueException)
+_PARAMETER_REFUSALS = (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    RenamedParameterError,
+)
 
 
 def spin_node(

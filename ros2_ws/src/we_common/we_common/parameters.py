@@ -9,7 +9,10 @@ that no default or range is written twice. The same tuple then gives:
 * the checks of tools that take ``-p NAME:=VALUE`` without rclpy: :func:`check_parameter` applies
   rclpy Jazzy's rules (exact types; a double's range endpoints pass with relative tolerance 1e-6,
   an integer's range is exact);
-* the docs: :func:`markdown_table`, the parameter table of README and docs/ (a test compares them).
+* the docs: :func:`markdown_table`, the parameter table of README and docs/ (a test compares them);
+* the refusal of renamed names: a spec's ``former_names`` given at start-up (``-p OLD:=V`` or a
+  params file) end the start with :class:`RenamedParameterError` naming the new name
+  (:func:`refuse_former_names`), where rclpy alone would ignore an undeclared override silently.
 
 This module imports rclpy only inside :func:`descriptor` and :func:`declare_parameters`.
 """
@@ -26,11 +29,13 @@ __all__ = [
     "KINDS",
     "RANGE_REL_TOL",
     "ParameterSpec",
+    "RenamedParameterError",
     "check_parameter",
     "check_parameters",
     "declare_parameters",
     "descriptor",
     "markdown_table",
+    "refuse_former_names",
 ]
 
 KINDS = ("double", "integer", "string", "bool", "double_array")
@@ -41,6 +46,10 @@ RANGE_REL_TOL = 1e-6
 _KIND_TYPES: dict[str, type] = {"double": float, "integer": int, "string": str, "bool": bool}
 
 
+class RenamedParameterError(ValueError):
+    """A parameter was given by a name it no longer has; the message names the new one."""
+
+
 @dataclass(frozen=True, slots=True)
 class ParameterSpec:
     """One node parameter.
@@ -48,7 +57,8 @@ class ParameterSpec:
     ``kind`` is the ROS parameter type: one of :data:`KINDS`. ``bounds`` is the inclusive
     ``(from_value, to_value)`` range of a number (of every element of a ``double_array``),
     ``choices`` the allowed strings, ``length`` the required length of a ``double_array``.
-    ``read_only`` parameters can only be set at start-up.
+    ``read_only`` parameters can only be set at start-up. ``former_names`` are the names the
+    parameter had before it was renamed: given at start-up, they are refused naming ``name``.
     """
 
     name: str
@@ -59,8 +69,11 @@ class ParameterSpec:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
     length: int | None = None
+    former_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.name in self.former_names:
+            raise ValueError(f"parameter {self.name!r}: its own name is among its former names")
         if self.kind not in KINDS:
             raise ValueError(f"parameter {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
         if self.bounds is not None and self.kind not in ("double", "integer", "double_array"):
@@ -145,12 +158,38 @@ def check_parameters(
 ) -> dict[str, Any]:
     """Every default of ``specs`` overridden by ``values``, each checked; unknown names refused."""
     by_name = {spec.name: spec for spec in specs}
+    _refuse_renamed(specs, values, error)
     unknown = sorted(set(values) - set(by_name))
     if unknown:
         raise error(f"unknown parameter(s) {', '.join(map(repr, unknown))} (known: "
                     f"{', '.join(by_name)})")  # fmt: skip
     merged = {spec.name: spec.default for spec in specs} | dict(values)
     return {name: check_parameter(by_name[name], merged[name], error) for name in by_name}
+
+
+def _renamed_message(spec: ParameterSpec, old: str) -> str:
+    return f"parameter {old!r} was renamed {spec.name!r}: set {spec.name} instead"
+
+
+def _refuse_renamed(
+    specs: Iterable[ParameterSpec], given: Iterable[str], error: type[Exception]
+) -> None:
+    given = set(given)
+    for spec in specs:
+        for old in spec.former_names:
+            if old in given:
+                raise error(_renamed_message(spec, old))
+
+
+def refuse_former_names(node: Any, specs: Iterable[ParameterSpec]) -> None:
+    """Raise :class:`RenamedParameterError` if the rclpy ``node`` was started with a former name
+    of one of ``specs`` (``-p OLD:=V`` or a params file entry for the node).
+
+    rclpy ignores an override whose parameter is never declared, so the node's start-up
+    overrides are read directly: ``Node._parameter_overrides`` (rclpy 7.1, Jazzy: the
+    ``--ros-args`` and params-file values for this node, wildcards resolved).
+    """
+    _refuse_renamed(specs, getattr(node, "_parameter_overrides", {}), RenamedParameterError)
 
 
 def descriptor(spec: ParameterSpec) -> Any:
@@ -194,7 +233,11 @@ def declare_parameters(node: Any, specs: Iterable[ParameterSpec]) -> dict[str, A
     rclpy raises ``InvalidParameterValueException`` / ``InvalidParameterTypeException`` for a
     value outside a descriptor; ranges on array elements and lengths are not rclpy's to check:
     pass the values through :func:`check_parameters` (or the library config that does).
+    A former name given at start-up raises :class:`RenamedParameterError` first
+    (:func:`refuse_former_names`).
     """
+    specs = tuple(specs)
+    refuse_former_names(node, specs)
     values: dict[str, Any] = {}
     for spec in specs:
         default = list(spec.default) if spec.kind == "double_array" else spec.default
