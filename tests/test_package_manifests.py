@@ -51,9 +51,11 @@ DISTRIBUTION_OF_PIP_BACKED_KEY = {
 # does): a manifest cannot declare them (the image's `rosdep resolve` would fail), pip installs them
 # from requirements.txt (make setup, and the image's pip step). Imported only where a command
 # needs them, with a clear error without them: we_evaluation.executors (we_eval and we_sweep
-# --scheduler, a Dask cluster).
+# --scheduler, a Dask cluster). mcap (nor python3-mcap, nor python3-mcap-pip) has no key either:
+# we_bags writes and reads mcap files with it, pip installs it from requirements.txt.
 PIP_ONLY_MODULES = {
     "distributed": "distributed",
+    "mcap": "mcap",
 }
 # ROS 2 packages imported as Python modules of the same name.
 ROS_MODULES = (

@@ -1,7 +1,8 @@
 """we_filter_replay over the generated fixture bags, checked message by message against the core
 filters (``we_filter.factory.make_filter``) stepped directly on the recorded inputs; and the
-bag integrity checks against the official MCAP library (``mcap``, a test-only pin), which validates
-the CRCs ``BagWriter`` fills in and writes files with statistics and every CRC for the scanner.
+bag files read back by the MCAP library's own reader (the CRCs that ``BagWriter``, through the
+same library, writes as it writes), and files the library writes with other settings (chunk
+sizes, zstd and lz4) replayed to the same output.
 
 The bags are generated into a temporary directory by ``tests/fixtures/make_fixture_bags.py``
 (deterministic, seeded), not committed: they are regenerated in well under a second.
@@ -265,13 +266,13 @@ def test_fixture_generator_is_deterministic(tmp_path):
             assert (a[name] / f).read_bytes() == (b[name] / f).read_bytes(), f"{name}/{f}"
 
 
-# ---------------------------------------------------------------- the mcap library as an oracle
+# ---------------------------------------------------------------- the mcap library's own reader
 
 MCAP_FIXTURES = [f for f in ACCEPTED if f.storage == "mcap"]
 
 
 @pytest.mark.parametrize("fixture", MCAP_FIXTURES, ids=lambda f: f.name)
-def test_the_crcs_bagwriter_fills_in_are_those_the_mcap_library_validates(bags, fixture):
+def test_the_crcs_bagwriter_writes_are_those_the_mcap_library_validates(bags, fixture):
     path = next(bags[fixture.name].glob("*.mcap"))
     with path.open("rb") as f:
         records = list(StreamReader(f, validate_crcs=True, emit_chunks=True).records)

@@ -11,6 +11,8 @@
        pip step of docker/Dockerfile, which skips the key in rosdep): rosbags==0.10.9, with which
        we_bags reads and writes bags without ROS. -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- The mcap library (mcap==1.6.0, requirements.txt) writes and reads the mcap files; it has no
+       rosdep key (no python3-mcap, no python3-mcap-pip), so it is pinned, not declared. -->
   <exec_depend>python3-yaml</exec_depend>
   <!-- replay: the filter's session, its parameters and message readers -->
   <exec_depend>we_common</exec_depend>

@@ -1,4 +1,4 @@
-"""bag_integrity: mcap CRCs and counts read without rosbags, CRC sealing, sqlite3 counts."""
+"""bag_integrity: every CRC and count of an mcap file through the mcap library; sqlite3 counts."""
 
 from __future__ import annotations
 
@@ -6,8 +6,10 @@ import sqlite3
 import struct
 
 import pytest
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import StoragePlugin, Writer
-from we_bags.bag_integrity import scan_mcap, scan_sqlite3, seal_mcap
+from we_bags.bag_integrity import scan_mcap, scan_sqlite3
 from we_bags.bag_io import FLOAT64, TYPESTORE, BagWriter, float64_msg
 from we_bags.errors import WEBagsError
 
@@ -20,7 +22,7 @@ def records(n):
 
 
 def bagwriter_bag(path, n=30, storage="mcap"):
-    """A bag written (and, for mcap, sealed) by BagWriter."""
+    """A bag written by BagWriter (its mcap file by the mcap library, CRCs on)."""
     with BagWriter(path, TOPICS, storage=storage) as bag:
         for topic, t, msg in records(n):
             bag.write(topic, t, msg)
@@ -28,7 +30,7 @@ def bagwriter_bag(path, n=30, storage="mcap"):
 
 
 def rosbags_bag(path, stamps):
-    """A bag written by rosbags' Writer alone: every CRC 0, log times as given (0 allowed)."""
+    """A bag written by rosbags' Writer alone: every CRC 0, no statistics, log times as given."""
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {t: writer.add_connection(t, FLOAT64, typestore=TYPESTORE) for t in TOPICS}
         for k, t in enumerate(stamps):
@@ -57,16 +59,17 @@ def first_chunk(data):
         at += 9 + length
 
 
-def test_a_bag_written_by_bagwriter_carries_every_crc(tmp_path):
+def test_a_bag_written_by_bagwriter_carries_every_crc_and_statistics(tmp_path):
     scan = scan_mcap(mcap_file(bagwriter_bag(tmp_path / "bag")))
     assert scan.counts == {"/a": 20, "/b": 10}
+    assert scan.types == {"/a": FLOAT64, "/b": FLOAT64}
     assert scan.verified == (
         "1 chunk CRC(s)",
         "data section CRC",
         "summary CRC",
-        "counts of the message indexes",
+        "counts of the statistics record",
     )
-    assert scan.unverified == ("no statistics record",)
+    assert scan.unverified == ()
 
 
 def test_a_bag_written_by_rosbags_alone_is_reported_without_crcs(tmp_path):
@@ -80,14 +83,7 @@ def test_a_bag_written_by_rosbags_alone_is_reported_without_crcs(tmp_path):
     )
 
 
-def test_sealing_a_rosbags_file_makes_every_crc_verifiable(tmp_path):
-    path = mcap_file(rosbags_bag(tmp_path / "bag", [k * S for k in range(1, 31)]))
-    seal_mcap(path)
-    assert "1 chunk CRC(s)" in scan_mcap(path).verified
-    assert scan_mcap(path).unverified == ("no statistics record",)
-
-
-def test_every_single_byte_flip_of_a_sealed_file_is_detected(tmp_path):
+def test_every_single_byte_flip_of_a_written_file_is_detected(tmp_path):
     path = mcap_file(bagwriter_bag(tmp_path / "bag", n=8))
     data = path.read_bytes()
     copy = tmp_path / "copy.mcap"
@@ -103,37 +99,51 @@ def test_every_single_byte_flip_of_a_sealed_file_is_detected(tmp_path):
     assert undetected == []
 
 
-def test_a_flipped_byte_in_a_chunk_names_the_chunk_crc_and_its_offset(tmp_path):
+def test_a_flipped_byte_in_a_chunk_names_the_file_the_chunk_crc_and_its_offset(tmp_path):
     path = mcap_file(bagwriter_bag(tmp_path / "bag"))
     at, length = first_chunk(path.read_bytes())
     flipped(path, at + 9 + length - 3)  # inside the last message's data
-    with pytest.raises(WEBagsError, match=rf"corrupt: at byte {at}: chunk CRC is 0x[0-9a-f]{{8}}"):
+    with pytest.raises(
+        WEBagsError,
+        match=rf"mcap file '{path}' is corrupt: at byte {at}: chunk CRC is 0x[0-9a-f]{{8}}, "
+        r"recorded 0x[0-9a-f]{8}",
+    ):
         scan_mcap(path)
 
 
-def test_a_message_moved_to_another_channel_contradicts_the_message_index(tmp_path):
-    path = mcap_file(rosbags_bag(tmp_path / "bag", [k * S for k in range(1, 31)]))
-    data = bytearray(path.read_bytes())
-    at, _ = first_chunk(data)
-    inner = at + 9 + 8 + 8 + 8 + 4 + 4 + 8  # the chunk's records: no compression, so no name
-    while data[inner] != 0x05:  # skip the schema and channel records to the first message
-        inner += 9 + struct.unpack_from("<Q", data, inner + 1)[0]
-    channel = struct.unpack_from("<H", data, inner + 9)[0]
-    struct.pack_into("<H", data, inner + 9, 3 - channel)  # /a (1) <-> /b (2)
-    path.write_bytes(bytes(data))
-    with pytest.raises(WEBagsError, match="its message index lists"):
+def test_a_flipped_byte_in_the_summary_fails_the_summary_crc(tmp_path):
+    path = mcap_file(bagwriter_bag(tmp_path / "bag"))
+    flipped(path, path.stat().st_size - 8 - 29 - 40)  # inside the summary, before the footer
+    with pytest.raises(WEBagsError, match="summary CRC is 0x[0-9a-f]{8}, the footer records"):
         scan_mcap(path)
 
 
-def test_messages_in_a_chunk_starting_at_log_time_zero_are_counted_apart(tmp_path):
-    path = mcap_file(rosbags_bag(tmp_path / "bag", [k * S for k in range(30)]))
-    scan = scan_mcap(path)
+def test_messages_at_log_time_zero_are_counted_like_any_other(tmp_path):
+    scan = scan_mcap(mcap_file(rosbags_bag(tmp_path / "bag", [k * S for k in range(30)])))
     assert scan.counts == {"/a": 20, "/b": 10}
-    assert scan.messages_in_zero_chunks == 30
+
+
+def test_a_channel_of_a_type_nobody_here_knows_is_counted_with_its_type(tmp_path):
+    path = tmp_path / "arrays.mcap"
+    with path.open("wb") as f:
+        writer = McapWriter(f, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema("test_msgs/msg/Arrays", "ros2msg", b"bool[3] bool_values")
+        channel = writer.register_channel("/arrays", "cdr", schema)
+        for k in range(5):
+            writer.add_message(
+                channel, log_time=k * S, data=b"\x00\x01\x00\x00\x01\x00\x01", publish_time=k * S
+            )
+        writer.finish()
+    scan = scan_mcap(path)
+    assert scan.counts == {"/arrays": 5}
+    assert scan.types == {"/arrays": "test_msgs/msg/Arrays"}
+    assert "1 chunk CRC(s)" in scan.verified
 
 
 def _with_statistics(path, total, chunks, per_channel):
-    """Append a statistics record to the summary section, just before the footer."""
+    """Append a statistics record to the summary section, just before the footer (a rosbags
+    file: no summary CRC to break)."""
     data = path.read_bytes()
     pairs = b"".join(struct.pack("<HQ", cid, n) for cid, n in per_channel.items())
     body = struct.pack("<QHIIIIQQ", total, 1, 2, 0, 0, chunks, 0, 0)
@@ -151,9 +161,14 @@ def test_counts_of_the_statistics_record_are_checked(tmp_path):
 @pytest.mark.parametrize(
     ("total", "chunks", "per_channel", "match"),
     [
-        (31, 1, {1: 20, 2: 10}, "statistics count 31 messages, the file holds 30"),
-        (30, 2, {1: 20, 2: 10}, "statistics count 2 chunks, the file holds 1"),
-        (30, 1, {1: 19, 2: 11}, "statistics count 19 message.s. on '/a', the file holds 20"),
+        (31, 1, {1: 20, 2: 10}, "statistics record counts 31 message.s., the file holds 30"),
+        (30, 2, {1: 20, 2: 10}, "statistics record counts 2 chunk.s., the file holds 1"),
+        (
+            30,
+            1,
+            {1: 19, 2: 11},
+            "statistics record counts 19 message.s. on '/a', the file holds 20",
+        ),
     ],
     ids=["total", "chunks", "channel"],
 )
@@ -168,13 +183,16 @@ def test_statistics_that_disagree_with_the_file_are_refused(
 
 @pytest.mark.parametrize(
     ("cut", "match"),
-    [(lambda d: d[:200], "runs past the end|ends inside"), (lambda d: b"x" + d[1:], "magic")],
+    [
+        (lambda d: d[:200], "runs past the end"),
+        (lambda d: b"x" + d[1:], "at byte 0: not a valid MCAP file, invalid magic"),
+    ],
     ids=["truncated", "magic"],
 )
 def test_a_damaged_file_is_refused_by_name(tmp_path, cut, match):
     path = mcap_file(bagwriter_bag(tmp_path / "bag"))
     path.write_bytes(cut(path.read_bytes()))
-    with pytest.raises(WEBagsError, match=rf"mcap file '{path}' is corrupt: .*({match})"):
+    with pytest.raises(WEBagsError, match=rf"mcap file '{path}' is corrupt: .*{match}"):
         scan_mcap(path)
 
 

@@ -8,8 +8,10 @@ import sqlite3
 import numpy as np
 import pytest
 import yaml
+from mcap.reader import make_reader
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import McapWriter
 from we_bags.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -30,6 +32,7 @@ from we_bags.bag_io import (
     verify_bag,
 )
 from we_bags.errors import WEBagsError
+from we_bags.mcap_storage import McapStorageWriter
 from we_filter.messages import scalar_from_float64, twist_from_msg, twist_from_twist_stamped
 from we_filter.parameters import SessionConfig
 from we_filter.session import FilterSession
@@ -184,14 +187,18 @@ def test_writer_refuses_an_undeclared_topic_and_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("log_time_ns", [0, -1])
-def test_writer_refuses_a_log_time_that_would_read_back_empty(tmp_path, log_time_ns):
+def test_writer_refuses_a_negative_log_time(tmp_path):
     with (
-        pytest.raises(WEBagsError, match="log time must be positive"),
+        pytest.raises(WEBagsError, match="log time must not be negative"),
         BagWriter(tmp_path / "out", {"/b": FLOAT64}) as bag,
     ):
-        bag.write("/b", log_time_ns, float64_msg(1.0))
+        bag.write("/b", -1, float64_msg(1.0))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_bag_from_log_time_zero_is_written_and_read_whole(tmp_path):
+    bag = write_bag(tmp_path / "bag", _floats(390, first=0))
+    assert [r.log_time_ns for r in read_bag(bag, {"/b": FLOAT64})] == [k * S for k in range(390)]
 
 
 def test_writer_refuses_a_non_jazzy_type(tmp_path):
@@ -221,8 +228,14 @@ def test_a_written_mcap_bag_verifies_with_its_crcs_and_counts(tmp_path):
     assert check.storage == "mcap"
     assert check.message_counts == {"/a": 0, "/b": 5}
     assert check.verified[0] == "message counts of 2 topic(s) against metadata.yaml"
-    assert {"1 chunk CRC(s)", "data section CRC", "summary CRC"} <= set(check.verified)
-    assert check.unverified == ("no statistics record",)
+    assert check.verified[1:] == (
+        "1 chunk CRC(s)",
+        "data section CRC",
+        "summary CRC",
+        "counts of the statistics record",
+    )
+    assert check.unverified == ()
+    assert check.undecoded == {}
 
 
 def test_a_written_sqlite3_bag_verifies_its_counts_and_says_contents_are_not(tmp_path):
@@ -274,17 +287,20 @@ def _rosbags_bag_from_log_time_zero(path, n):
     return path
 
 
-def test_a_bag_starting_at_log_time_zero_is_refused_instead_of_reading_empty(tmp_path):
+def test_a_rosbags_bag_starting_at_log_time_zero_reads_whole_without_a_workaround(tmp_path):
     bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
-    with Reader(bag) as reader:  # what rosbags alone makes of it
+    with Reader(bag) as reader:  # what rosbags' own mcap reader makes of it: nothing
         assert list(reader.messages()) == []
-    with pytest.raises(WEBagsError, match="390 message.s. are in mcap chunks that start at log"):
-        list(read_bag(bag, {"/b": FLOAT64}))
+    records = list(read_bag(bag, {"/b": FLOAT64}))
+    assert [r.log_time_ns for r in records] == [k * 10_000_000 for k in range(390)]
+    assert [r.msg.data for r in records[:3]] == [0.0, 1.0, 2.0]
 
 
-def test_what_rosbags_delivers_is_counted_against_metadata_yaml_after_the_last_message(tmp_path):
-    bag = _rosbags_bag_from_log_time_zero(tmp_path / "bag", 390)
-    with pytest.raises(WEBagsError, match="read 0 message.s. on '/b', metadata.yaml counts 390"):
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_what_is_read_is_counted_against_metadata_yaml_after_the_last_message(tmp_path, storage):
+    bag = write_bag(tmp_path / "bag", _floats(3), storage=storage)
+    _set_metadata_count(bag, "/b", 4)
+    with pytest.raises(WEBagsError, match="read 3 message.s. on '/b', metadata.yaml counts 4"):
         list(read_bag(bag, {"/b": FLOAT64}, verify=False))
 
 
@@ -315,13 +331,13 @@ def test_an_output_under_proc_is_a_clear_error():
 
 
 @pytest.mark.parametrize("where", ["write", "close"])
-def test_a_full_disk_inside_rosbags_is_a_clear_error_and_leaves_nothing(
+def test_a_full_disk_inside_the_storage_writer_is_a_clear_error_and_leaves_nothing(
     tmp_path, monkeypatch, where
 ):
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(McapWriter, where, full)
+    monkeypatch.setattr(McapStorageWriter, where, full)
     with pytest.raises(WEBagsError, match="output bag .*: No space left on device"):
         write_bag(tmp_path / "out", _floats(3))
     assert list(tmp_path.iterdir()) == []
@@ -345,3 +361,177 @@ def test_an_interrupted_writer_leaves_nothing(tmp_path, exc):
     with pytest.raises(exc):
         interrupted()
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- bags other tools wrote
+
+ARRAYS = "test_msgs/msg/Arrays"  # a valid ROS 2 type that the Jazzy typestore does not hold
+
+
+def _recorded_bag(path, channels, files=1, flip_at=None):
+    """A bag as ``ros2 bag record`` writes it, its mcap files written with the mcap library
+    directly: ``channels`` maps topic -> (type, message definition, [(log time, CDR bytes)]),
+    split round-robin over ``files`` files (chunk CRCs on, zstd chunks)."""
+    path.mkdir()
+    names = [f"{path.name}_{k}.mcap" for k in range(files)]
+    writers = []
+    for name in names:
+        f = (path / name).open("wb")
+        writer = McapWriter(f, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library="rosbag2 (as)")
+        writers.append((f, writer, {}))
+    topics_meta, total = [], 0
+    for topic, (msgtype, msgdef, messages) in channels.items():
+        for k, (t, data) in enumerate(messages):
+            f, writer, ids = writers[k % files]
+            if topic not in ids:
+                schema = writer.register_schema(msgtype, "ros2msg", msgdef.encode())
+                qos = {"offered_qos_profiles": ""}
+                ids[topic] = writer.register_channel(topic, "cdr", schema, qos)
+            writer.add_message(ids[topic], log_time=t, data=data, publish_time=t)
+        total += len(messages)
+        topics_meta.append(
+            {
+                "topic_metadata": {
+                    "name": topic,
+                    "type": msgtype,
+                    "serialization_format": "cdr",
+                    "offered_qos_profiles": [],
+                    "type_description_hash": "RIHS01_" + "0" * 64,
+                },
+                "message_count": len(messages),
+            }
+        )
+    for f, writer, _ in writers:
+        writer.finish()
+        f.close()
+    info = {
+        "version": 9,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": 0},
+        "starting_time": {"nanoseconds_since_epoch": 0},
+        "message_count": total,
+        "topics_with_message_count": topics_meta,
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": names,
+        "files": [],
+        "custom_data": {},
+        "ros_distro": "jazzy",
+    }
+    (path / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}))
+    return path
+
+
+def _float_cdr(value):
+    return TYPESTORE.serialize_cdr(float64_msg(value), FLOAT64)
+
+
+def _arrays_and_floats(path, **kw):
+    arrays = [(k * S, b"\x00\x01\x00\x00\x01\x00\x01") for k in range(1, 8)]
+    floats = [(k * S + 1, _float_cdr(k)) for k in range(1, 6)]
+    channels = {
+        "/arrays": (ARRAYS, "bool[3] bool_values\nbyte[3] byte_values", arrays),
+        "/b": (FLOAT64, "float64 data", floats),
+    }
+    return _recorded_bag(path, channels, **kw)
+
+
+def test_a_valid_bag_with_a_type_unknown_here_is_counted_and_reported_not_decoded(tmp_path):
+    bag = _arrays_and_floats(tmp_path / "bag")
+    check = verify_bag(bag)
+    assert check.message_counts == {"/arrays": 7, "/b": 5}
+    assert check.undecoded == {"/arrays": ARRAYS}
+    assert "1 chunk CRC(s)" in check.verified
+    records = list(read_bag(bag, bag_topics(bag)))
+    arrays = [r for r in records if r.topic == "/arrays"]
+    assert [(r.decoded, r.msg) for r in arrays] == [(False, b"\x00\x01\x00\x00\x01\x00\x01")] * 7
+    assert [r.msg.data for r in records if r.topic == "/b"] == [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert [r.log_time_ns for r in records] == sorted(r.log_time_ns for r in records)
+
+
+def test_a_split_bag_is_read_in_log_time_order_across_its_files(tmp_path):
+    bag = _arrays_and_floats(tmp_path / "bag", files=2)
+    assert verify_bag(bag).message_counts == {"/arrays": 7, "/b": 5}
+    times = [r.log_time_ns for r in read_bag(bag, bag_topics(bag))]
+    assert times == sorted(times)
+    assert len(times) == 12
+
+
+def test_a_flipped_byte_in_a_chunk_of_a_recorded_bag_is_caught_naming_file_and_offset(tmp_path):
+    bag = _arrays_and_floats(tmp_path / "bag")
+    mcap = next(bag.glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    at = 8
+    while data[at] != 0x06:  # the first chunk record
+        at += 9 + int.from_bytes(data[at + 1 : at + 9], "little")
+    data[at + 70] ^= 0x01  # inside its compressed records
+    mcap.write_bytes(bytes(data))
+    with pytest.raises(WEBagsError, match=rf"mcap file '{mcap}' is corrupt: at byte {at}: chunk"):
+        list(read_bag(bag, bag_topics(bag)))
+
+
+def test_metadata_yaml_has_rosbag2_version_9_fields_and_rosbags_reads_the_bag_back(tmp_path):
+    bag = write_bag(tmp_path / "bag", [*_floats(3), ("/a", 5 * S, twist_stamped_msg(
+        StampedTwist(5 * S, "panda_link0", TWIST_VEC)))])  # fmt: skip
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    # The fields rosbag2 (jazzy) reads for version 9 (rosbag2_storage/yaml.hpp), with their types.
+    assert info["version"] == 9
+    assert info["storage_identifier"] == "mcap"
+    assert isinstance(info["duration"]["nanoseconds"], int)
+    assert info["starting_time"]["nanoseconds_since_epoch"] == S
+    assert info["message_count"] == 4
+    assert info["relative_file_paths"] == ["bag.mcap"]
+    assert (info["compression_format"], info["compression_mode"]) == ("", "")
+    assert [f["path"] for f in info["files"]] == ["bag.mcap"]
+    assert {"starting_time", "duration", "message_count"} <= set(info["files"][0])
+    assert isinstance(info["ros_distro"], str)
+    assert info["custom_data"] in (None, {})
+    topics = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
+    assert {n: t["message_count"] for n, t in topics.items()} == {"/a": 1, "/b": 3}
+    for entry in topics.values():
+        meta = entry["topic_metadata"]
+        assert set(meta) == {
+            "name",
+            "type",
+            "serialization_format",
+            "offered_qos_profiles",
+            "type_description_hash",
+        }
+        assert meta["serialization_format"] == "cdr"
+        assert meta["type_description_hash"].startswith("RIHS01_")
+    with Reader(bag) as reader:  # rosbags' own reader, not ours
+        read = [
+            (c.topic, t, TYPESTORE.deserialize_cdr(raw, c.msgtype))
+            for c, t, raw in reader.messages()
+        ]
+    assert [(topic, t) for topic, t, _ in read] == [
+        ("/b", S),
+        ("/b", 2 * S),
+        ("/b", 3 * S),
+        ("/a", 5 * S),
+    ]
+    assert read[1][2].data == 2.0
+    assert twist_from_twist_stamped(read[3][2]).frame_id == "panda_link0"
+
+
+def test_the_mcap_file_carries_what_ros2_bag_record_writes(tmp_path):
+    bag = write_bag(tmp_path / "bag", _floats(3))
+    with (bag / "bag.mcap").open("rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = list(reader.iter_metadata())
+    assert header.profile == "ros2"
+    assert {s.name: s.encoding for s in summary.schemas.values()} == {
+        TWIST_STAMPED: "ros2msg",
+        FLOAT64: "ros2msg",
+    }
+    assert {c.topic: c.message_encoding for c in summary.channels.values()} == {
+        "/a": "cdr",
+        "/b": "cdr",
+    }
+    assert all("offered_qos_profiles" in c.metadata for c in summary.channels.values())
+    assert [m.name for m in metadata] == ["rosbag2"]
+    assert "version: 9" in metadata[0].metadata["serialized_metadata"]
+    assert summary.statistics.message_count == 3

@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from mcap.reader import make_reader
+from mcap.writer import Writer as McapLibWriter
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import McapWriter
 from we_bags.bag_io import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -35,6 +36,7 @@ from we_bags.bag_io import (
     twist_stamped_msg,
 )
 from we_bags.errors import WEBagsError
+from we_bags.mcap_storage import McapStorageWriter
 from we_bags.replay import main, parse_args, replay
 from we_filter.factory import make_filter
 from we_filter.limiter import RateLimits
@@ -427,9 +429,9 @@ def test_the_summary_says_what_was_verified_and_what_cannot_be(tmp_path, capsys)
     out = capsys.readouterr().out
     assert (
         "input verified: message counts of 2 topic(s) against metadata.yaml, 1 chunk CRC(s), "
-        "data section CRC, summary CRC, counts of the message indexes\n"
+        "data section CRC, summary CRC, counts of the statistics record\n"
     ) in out
-    assert "not verifiable: no statistics record\n" in out
+    assert "not verifiable" not in out
 
 
 def test_the_summary_of_a_we_numeric_replay_gives_the_solver_counts_and_shares(tmp_path, capsys):
@@ -499,13 +501,10 @@ def rosbags_written(path, stamps):
     return path
 
 
-def test_a_bag_whose_first_log_time_is_0_is_refused_not_read_as_empty(tmp_path, capsys):
+def test_a_bag_whose_first_log_time_is_0_is_replayed_whole(tmp_path, capsys):
     rosbags_written(tmp_path / "in", [k * 10 * MS for k in range(390)])
-    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 1
-    assert "390 message(s) are in mcap chunks that start at log time 0" in (
-        last_line(capsys.readouterr().err)
-    )
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+    assert main([str(tmp_path / "in"), str(tmp_path / "out")]) == 0
+    assert "we_filter_replay: 390 input messages -> " in capsys.readouterr().out
 
 
 def chunk_span(mcap):
@@ -536,11 +535,13 @@ def flip(path, at):
 def test_a_message_lost_to_one_flipped_byte_of_a_bag_without_crcs_is_refused(tmp_path, capsys):
     bag = rosbags_written(tmp_path / "in", [T0 + k * MS for k in range(780)])
     mcap = next(bag.glob("*.mcap"))
-    flip(mcap, message_records(mcap, *chunk_span(mcap))[400])  # the opcode: rosbags skips it
+    flip(mcap, message_records(mcap, *chunk_span(mcap))[400])  # the opcode: a reader skips it
     assert main([str(bag), str(tmp_path / "out")]) == 1
     line = last_line(capsys.readouterr().err)
-    assert "is corrupt" in line
-    assert "its message index lists 390" in line
+    assert line == (
+        f"we_filter_replay: error: bag '{bag}': metadata.yaml counts 390 message(s) on "
+        "'/teleop/robot_twist', the mcap storage holds 389"
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
 
@@ -600,10 +601,10 @@ def test_an_output_under_proc_ends_with_one_line(tmp_path, capsys):
 
 
 def test_a_full_disk_mid_write_ends_with_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
-    """Injected: rosbags' mcap writer raises ENOSPC at its 100th message."""
+    """Injected: the mcap storage writer raises ENOSPC at its 100th message."""
     make_bag(tmp_path / "in", n=60)
     (tmp_path / "disk").mkdir()
-    real, calls = McapWriter.write, []
+    real, calls = McapStorageWriter.write, []
 
     def write(self, *args):
         calls.append(1)
@@ -611,7 +612,7 @@ def test_a_full_disk_mid_write_ends_with_one_line_and_leaves_nothing(tmp_path, c
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(self, *args)
 
-    monkeypatch.setattr(McapWriter, "write", write)
+    monkeypatch.setattr(McapStorageWriter, "write", write)
     assert main([str(tmp_path / "in"), str(tmp_path / "disk" / "out")]) == 1
     assert last_line(capsys.readouterr().err) == (
         f"we_filter_replay: error: cannot write output bag '{tmp_path}/disk/out': "
@@ -754,3 +755,53 @@ def test_replay_ends_a_fast_motion_with_the_limiters_stop_ramp_by_the_deadline(t
     np.testing.assert_array_equal(vecs[-1], np.zeros(6))
     assert all(v.any() for v in vecs[:-1])
     assert times[-1] <= stop  # zero by the deadline; the dead-man then holds without a twist
+
+
+def test_a_bag_with_a_topic_of_an_unknown_type_replays_and_says_it_was_not_decoded(
+    tmp_path, capsys
+):
+    bag = make_bag(tmp_path / "in")
+    with (bag / "metadata.yaml").open() as f:
+        info = yaml.safe_load(f)["rosbag2_bagfile_information"]
+    # The same bag with one more channel, /rosout-like, of a type the Jazzy typestore lacks.
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        kept = [(summary.channels[m.channel_id].topic, m.log_time, m.data) for _s, _c, m in
+                reader.iter_messages()]  # fmt: skip
+    mcap.unlink()
+    with mcap.open("wb") as f:
+        writer = McapLibWriter(f)
+        writer.start(profile="ros2", library="test")
+        ids = {}
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            sid = writer.register_schema(schema.name, schema.encoding, schema.data)
+            ids[channel.topic] = writer.register_channel(channel.topic, "cdr", sid)
+        unknown = writer.register_schema("test_msgs/msg/Arrays", "ros2msg", b"bool[3] bool_values")
+        ids["/arrays"] = writer.register_channel("/arrays", "cdr", unknown)
+        for topic, t, data in kept:
+            writer.add_message(ids[topic], log_time=t, data=data, publish_time=t)
+        for k in range(4):
+            writer.add_message(
+                ids["/arrays"], log_time=T0 + k, data=b"\0\1\0\0\1\0\1", publish_time=T0 + k
+            )
+        writer.finish()
+    info["topics_with_message_count"].append(
+        {
+            "topic_metadata": {
+                "name": "/arrays",
+                "type": "test_msgs/msg/Arrays",
+                "serialization_format": "cdr",
+                "offered_qos_profiles": [],
+                "type_description_hash": "RIHS01_" + "0" * 64,
+            },
+            "message_count": 4,
+        }
+    )
+    (bag / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}))
+    assert main([str(bag), str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "not decoded (types unknown here; counted): /arrays [test_msgs/msg/Arrays]" in out
+    assert "message counts of 3 topic(s) against metadata.yaml" in out

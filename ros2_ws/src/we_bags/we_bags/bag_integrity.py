@@ -1,19 +1,17 @@
-"""Integrity of rosbag2 storage files, read without rosbags' readers: checksums and counts.
+"""Integrity of rosbag2 storage files: every CRC an mcap file holds and every count, per file.
 
-rosbags 0.10.9 reads mcap without looking at a single CRC, skips every chunk whose first message
-has log time 0 (``MCAPFile.messages``), and its writer leaves every CRC 0, which the mcap format
-defines as "not computed". This module reads the files itself:
-
-* :func:`scan_mcap` walks every record of an mcap file, checks each CRC present (chunk, data
-  section, summary), counts each topic's messages inside and outside the chunks and compares the
-  counts with the file's own statistics record and message indexes;
-* :func:`seal_mcap` computes the CRCs of an mcap file that rosbags wrote and writes them in place
-  (:class:`~we_bags.bag_io.BagWriter` does so before the bag is moved into place);
+* :func:`scan_mcap` reads an mcap file record by record with the ``mcap`` library
+  (``StreamReader(validate_crcs=True)``: the chunk CRCs and the data section CRC) and checks the
+  summary CRC in the footer, then compares the messages it counted per channel with the file's
+  statistics record (per channel, total, chunks). A record that does not parse, a CRC that does
+  not match or a count that differs raises naming the file and the byte offset of the record.
 * :func:`scan_sqlite3` counts each topic's messages and runs SQLite's ``quick_check``; an sqlite3
   bag holds no checksum of its messages.
 
-Every problem raises :class:`~we_bags.errors.WEBagsError` naming the file, and the byte offset
-for an mcap file.
+Neither looks at what a message means: a channel of a message type that no typestore here knows
+(test_msgs, a service's event type) is counted like any other, and its type is reported
+(:attr:`StorageScan.types`) so that the caller can say it is not decoded. Every problem raises
+:class:`~we_bags.errors.WEBagsError`.
 """
 
 from __future__ import annotations
@@ -22,363 +20,230 @@ import sqlite3
 import struct
 import zlib
 from collections import Counter
-from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
 
-from rosbags.rosbag2.storage_mcap import DECOMPRESSORS
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema, Statistics
+from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
 from we_bags.errors import WEBagsError
 
-__all__ = ["StorageScan", "scan_mcap", "scan_sqlite3", "seal_mcap"]
+__all__ = ["StorageScan", "scan_mcap", "scan_sqlite3"]
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x01, 0x02, 0x04, 0x05, 0x06
-OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_STATISTICS, OP_DATA_END = 0x07, 0x08, 0x0B, 0x0F
-_HEAD = struct.Struct("<BQ")  # opcode, body length
-_CHUNK_CRC_AT = 24  # in a chunk body: start time, end time, uncompressed size (u64 each), then CRC
-_FOOTER_CRC_AT = 16  # in the footer body: summary start, summary offset start (u64 each), then CRC
-_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+# A footer record: opcode (1), length (8), summary start, summary offset start (8 each), CRC (4).
+_FOOTER_RECORD = 1 + 8 + 8 + 8 + 4
+_MAGIC = 8
 
 
 @dataclass(frozen=True, slots=True)
 class StorageScan:
     """What one storage file holds and what could be checked in it.
 
-    ``counts`` are messages per topic, counted in the file itself; ``verified`` and ``unverified``
-    name the checks made and the ones the file gives no means for; ``messages_in_zero_chunks``
-    counts the messages of mcap chunks that start at log time 0 (rosbags' reader skips them).
+    ``counts`` are messages per topic, counted in the file itself; ``types`` the message type of
+    each topic as the file declares it (mcap schemas; empty for sqlite3, whose types are
+    metadata.yaml's); ``verified`` and ``unverified`` name the checks made and the ones the file
+    gives no means for.
     """
 
     counts: dict[str, int]
     verified: tuple[str, ...]
     unverified: tuple[str, ...]
-    messages_in_zero_chunks: int = 0
+    types: dict[str, str] = field(default_factory=dict)
 
 
 class _CorruptError(Exception):
-    """A structural problem at a byte offset, turned into a WEBagsError naming the file."""
-
     def __init__(self, offset: int | None, problem: str) -> None:
         super().__init__(problem if offset is None else f"at byte {offset}: {problem}")
 
 
-# ---------------------------------------------------------------------- mcap records
+class _McapCounts:
+    """Messages per channel, counted while the records stream past (inside chunks too)."""
 
-
-def _read_record(f: BinaryIO, size: int) -> tuple[int, int, bytes, bytes]:
-    """(offset, opcode, head bytes, body) of the record at the file position."""
-    offset = f.tell()
-    head = f.read(_HEAD.size)
-    if len(head) < _HEAD.size:
-        raise _CorruptError(offset, "the file ends inside a record header")
-    op, length = _HEAD.unpack(head)
-    if length > size - offset - _HEAD.size:
-        raise _CorruptError(
-            offset, f"record 0x{op:02x} of {length} bytes runs past the end of the file"
-        )
-    return offset, op, head, f.read(length)
-
-
-def _string(body: bytes, at: int) -> tuple[str, int]:
-    (n,) = _U32.unpack_from(body, at)
-    if at + 4 + n > len(body):
-        raise struct.error(f"a string of {n} bytes runs past its record")
-    return body[at + 4 : at + 4 + n].decode(), at + 4 + n
-
-
-@dataclass(frozen=True, slots=True)
-class _Chunk:
-    start_time: int
-    crc: int
-    records: bytes  # uncompressed
-
-
-def _chunk(body: bytes, offset: int) -> _Chunk:
-    start, _end, usize, crc = struct.unpack_from("<QQQI", body, 0)
-    compression, at = _string(body, 28)
-    (csize,) = _U64.unpack_from(body, at)
-    data = body[at + 8 :]
-    if csize != len(data):
-        raise _CorruptError(
-            offset, f"chunk says {csize} compressed bytes, its record holds {len(data)}"
-        )
-    decompress: Callable[[bytes, int], bytes] | None = DECOMPRESSORS.get(compression)
-    if decompress is None:
-        raise _CorruptError(offset, f"chunk compression {compression!r} is not supported")
-    try:
-        records = decompress(data, usize)
-    except Exception as err:  # zstd and lz4 raise their own types on bad data
-        raise _CorruptError(offset, f"chunk does not decompress: {err}") from err
-    if len(records) != usize:
-        raise _CorruptError(
-            offset, f"chunk says {usize} bytes uncompressed, it holds {len(records)}"
-        )
-    return _Chunk(start, crc, records)
-
-
-def _inner_records(chunk: _Chunk, offset: int) -> list[tuple[int, bytes]]:
-    out, at = [], 0
-    data = chunk.records
-    while at < len(data):
-        if at + _HEAD.size > len(data):
-            raise _CorruptError(offset, f"chunk ends inside a record header at its byte {at}")
-        op, length = _HEAD.unpack_from(data, at)
-        at += _HEAD.size
-        if at + length > len(data):
-            raise _CorruptError(
-                offset, f"a record inside the chunk runs past its end (chunk byte {at})"
-            )
-        out.append((op, data[at : at + length]))
-        at += length
-    return out
-
-
-def _open_mcap(f: BinaryIO, offset: int = 0) -> int:
-    """Check the leading magic; the running data-section CRC after it."""
-    if f.read(len(MAGIC)) != MAGIC:
-        raise _CorruptError(offset, "not an mcap file (no leading magic)")
-    return zlib.crc32(MAGIC)
-
-
-# ---------------------------------------------------------------------- scanning
-
-
-class _McapScan:
     def __init__(self) -> None:
         self.topics: dict[int, str] = {}
-        self.counts: Counter[int] = Counter()
+        self.types: dict[int, str] = {}
+        self.schemas: dict[int, str] = {}
+        self.messages: Counter[int] = Counter()
         self.chunks = self.chunk_crcs = 0
-        self.chunk_messages: dict[int, int] = {}  # chunk offset -> messages
-        self.zero_chunks: set[int] = set()  # offsets of chunks starting at log time 0
-        self.statistics: tuple[int, int, dict[int, int]] | None = None  # total, chunks, per channel
-        self.indexed_chunks = 0
-        self._chunk_counts: Counter[int] | None = None  # the latest chunk's, for its indexes
-        self._chunk_indexed: Counter[int] = Counter()
-        self._chunk_offset = 0
+        self.data_crc = 0
+        self.statistics: Statistics | None = None
+        self.footer: Footer | None = None
+        self.footer_at = 0
+        self.summary_at: int | None = None  # where the data section ends
 
-    def channel(self, body: bytes) -> None:
-        (cid,) = _U16.unpack_from(body, 0)
-        topic, _ = _string(body, 4)
-        self.topics.setdefault(cid, topic)
-
-    def data_record(self, offset: int, op: int, body: bytes) -> None:
-        if op != OP_MESSAGE_INDEX:
-            self.end_chunk()
-        if op == OP_CHANNEL:
-            self.channel(body)
-        elif op == OP_MESSAGE:
-            self.counts[_U16.unpack_from(body, 0)[0]] += 1
-        elif op == OP_CHUNK:
-            self.chunk(offset, body)
-        elif op == OP_MESSAGE_INDEX:
-            (cid,) = _U16.unpack_from(body, 0)
-            (n,) = _U32.unpack_from(body, 2)
-            if self._chunk_counts is None:
-                raise _CorruptError(offset, "a message index that follows no chunk")
-            self._chunk_indexed[cid] += n // 16
-
-    def chunk(self, offset: int, body: bytes) -> None:
-        chunk = _chunk(body, offset)
-        self.chunks += 1
-        if chunk.crc:
-            actual = zlib.crc32(chunk.records)
-            if actual != chunk.crc:
+    def record(self, offset: int, record: object) -> None:
+        if isinstance(record, Chunk):
+            self.chunks += 1
+            self.chunk_crcs += record.uncompressed_crc != 0
+            try:
+                inner = breakup_chunk(record, validate_crc=True)
+            except CRCValidationError as err:
                 raise _CorruptError(
-                    offset, f"chunk CRC is 0x{actual:08x}, recorded 0x{chunk.crc:08x}"
-                )
-            self.chunk_crcs += 1
-        counts: Counter[int] = Counter()
-        for op, inner in _inner_records(chunk, offset):
-            if op == OP_CHANNEL:
-                self.channel(inner)
-            elif op == OP_MESSAGE:
-                counts[_U16.unpack_from(inner, 0)[0]] += 1
-        if chunk.start_time == 0:
-            self.zero_chunks.add(offset)
-        self.chunk_messages[offset] = counts.total()
-        self.counts.update(counts)
-        self._chunk_counts, self._chunk_indexed, self._chunk_offset = counts, Counter(), offset
-
-    def end_chunk(self) -> None:
-        """Compare the latest chunk's counts with its message indexes, if it has any."""
-        counts, self._chunk_counts = self._chunk_counts, None
-        if counts is None or not self._chunk_indexed:
-            return
-        self.indexed_chunks += 1
-        for cid in sorted(set(counts) | set(self._chunk_indexed)):
-            if counts[cid] != self._chunk_indexed[cid]:
-                raise _CorruptError(
-                    self._chunk_offset,
-                    f"chunk holds {counts[cid]} message(s) of channel {cid}, its message index "
-                    f"lists {self._chunk_indexed[cid]}",
-                )
-
-    def summary_record(self, offset: int, op: int, body: bytes) -> None:
-        if op == OP_CHANNEL:
-            self.channel(body)
-        elif op == OP_STATISTICS:
-            total, _schemas, _channels, _att, _meta, chunks = struct.unpack_from("<QHIIII", body, 0)
-            (n,) = _U32.unpack_from(body, 42)
-            pairs = struct.iter_unpack("<HQ", body[46 : 46 + n])
-            self.statistics = (total, chunks, dict(pairs))
-        elif op == OP_CHUNK_INDEX:
-            start, _end, chunk_at = struct.unpack_from("<QQQ", body, 0)
-            if start == 0:  # rosbags selects chunks by their index entry
-                self.zero_chunks.add(chunk_at)
+                    offset, f"chunk CRC is 0x{err.actual:08x}, recorded 0x{err.expected:08x}"
+                ) from err
+            except Exception as err:  # zstd/lz4 errors, struct.error on a cut record
+                raise _CorruptError(offset, f"chunk does not decode: {err}") from err
+            for item in inner:
+                self.record(offset, item)
+        elif isinstance(record, Schema):
+            self.schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            self.topics.setdefault(record.id, record.topic)
+            self.types.setdefault(record.id, self.schemas.get(record.schema_id, ""))
+        elif isinstance(record, Message):
+            self.messages[record.channel_id] += 1
+        elif isinstance(record, DataEnd):
+            self.data_crc = record.data_section_crc
+        elif isinstance(record, Statistics):
+            self.statistics = record
+        elif isinstance(record, Footer):
+            self.footer, self.footer_at = record, offset
 
     def check_statistics(self) -> None:
-        if self.statistics is None:
+        stats = self.statistics
+        if stats is None:
             return
-        total, chunks, per_channel = self.statistics
-        if total != self.counts.total():
+        if stats.message_count != self.messages.total():
             raise _CorruptError(
-                None, f"statistics count {total} messages, the file holds {self.total()}"
+                None,
+                f"the statistics record counts {stats.message_count} message(s), the file "
+                f"holds {self.messages.total()}",
             )
-        if chunks != self.chunks:
+        if stats.chunk_count != self.chunks:
             raise _CorruptError(
-                None, f"statistics count {chunks} chunks, the file holds {self.chunks}"
+                None,
+                f"the statistics record counts {stats.chunk_count} chunk(s), the file holds "
+                f"{self.chunks}",
             )
-        for cid in sorted(set(per_channel) | set(self.counts)):
-            if per_channel.get(cid, 0) != self.counts[cid]:
+        per_channel = dict(stats.channel_message_counts)
+        for cid in sorted(set(per_channel) | set(self.messages)):
+            if per_channel.get(cid, 0) != self.messages[cid]:
                 raise _CorruptError(
                     None,
-                    f"statistics count {per_channel.get(cid, 0)} message(s) on {self.name(cid)!r}, "
-                    f"the file holds {self.counts[cid]}",
+                    f"the statistics record counts {per_channel.get(cid, 0)} message(s) on "
+                    f"{self.topics.get(cid, f'channel {cid}')!r}, the file holds "
+                    f"{self.messages[cid]}",
                 )
 
-    def name(self, cid: int) -> str:
-        return self.topics.get(cid, f"channel {cid}")
 
-    def total(self) -> int:
-        return self.counts.total()
+class _Capped:
+    """A file whose ``read`` never asks for more than the file holds: a damaged length field
+    (of a record or inside one) ends in a short read, not in a huge allocation."""
 
-    def zero_chunk_messages(self) -> int:
-        return sum(self.chunk_messages.get(at, 0) for at in self.zero_chunks)
+    def __init__(self, f: BinaryIO, size: int) -> None:
+        self._f, self._size = f, size
+
+    def read(self, n: int = -1) -> bytes:
+        left = self._size - self._f.tell()
+        return self._f.read(left if n < 0 else max(0, min(n, left)))
+
+
+def _stream(path: Path, counts: _McapCounts) -> None:
+    with path.open("rb") as f:
+        size = path.stat().st_size
+        reader = StreamReader(
+            _Capped(f, size), emit_chunks=True, validate_crcs=True, record_size_limit=size
+        )
+        records = reader.records
+        offset = 0
+        while True:
+            try:
+                record = next(records, None)
+            except CRCValidationError as err:  # the data section's (chunks: in record())
+                raise _CorruptError(
+                    offset,
+                    f"data section CRC is 0x{err.actual:08x}, recorded 0x{err.expected:08x}",
+                ) from err
+            except EndOfFile as err:
+                raise _CorruptError(offset, "the file ends inside a record") from err
+            except RecordLengthLimitExceeded as err:
+                raise _CorruptError(
+                    offset, f"{err} (the file's size): it runs past the end"
+                ) from err
+            except McapError as err:  # the magic
+                raise _CorruptError(offset, str(err)) from err
+            except (struct.error, UnicodeDecodeError, ValueError, EOFError) as err:
+                raise _CorruptError(offset, f"a record does not parse: {err}") from err
+            if record is None:
+                return
+            counts.record(offset if offset else _MAGIC, record)
+            offset = f.tell()
+            if isinstance(record, DataEnd):
+                counts.summary_at = offset
+
+
+def _check_summary_crc(path: Path, counts: _McapCounts) -> bool:
+    """Whether the footer carries a summary CRC (0: not computed); raises if it does not match."""
+    footer = counts.footer
+    assert footer is not None
+    if counts.summary_at is None:
+        raise _CorruptError(None, "no data end record before the footer")
+    if footer.summary_start not in (0, counts.summary_at):
+        raise _CorruptError(
+            counts.footer_at,
+            f"the footer puts the summary at byte {footer.summary_start}, not "
+            f"{counts.summary_at}",
+        )
+    if not footer.summary_crc:
+        return False
+    start = footer.summary_start or counts.footer_at
+    with path.open("rb") as f:
+        f.seek(start)
+        covered = f.read(counts.footer_at + _FOOTER_RECORD - 4 - start)
+    actual = zlib.crc32(covered)
+    if actual != footer.summary_crc:
+        raise _CorruptError(
+            counts.footer_at,
+            f"summary CRC is 0x{actual:08x}, the footer records 0x{footer.summary_crc:08x}",
+        )
+    return True
 
 
 def scan_mcap(path: str | Path) -> StorageScan:
     """Check every CRC and count of the mcap file at ``path``; its messages per topic."""
     path = Path(path)
+    counts = _McapCounts()
     try:
-        with path.open("rb") as f:
-            return _scan_mcap(f, path.stat().st_size)
+        _stream(path, counts)
+        if counts.footer is None:
+            raise _CorruptError(None, "the file ends before its footer")
+        summary_crc = _check_summary_crc(path, counts)
+        counts.check_statistics()
+        undefined = sorted(cid for cid in counts.messages if cid not in counts.topics)
+        if undefined:
+            raise _CorruptError(None, f"messages on undefined channel id(s) {undefined}")
     except _CorruptError as err:
         raise WEBagsError(f"mcap file {str(path)!r} is corrupt: {err}") from err
-    except (struct.error, UnicodeDecodeError) as err:
-        raise WEBagsError(f"mcap file {str(path)!r} is corrupt: {err}") from err
     except OSError as err:
-        raise WEBagsError(f"cannot read {str(path)!r}: {err.strerror}") from err
-
-
-def _scan_mcap(f: BinaryIO, size: int) -> StorageScan:
-    scan = _McapScan()
-    crc = _open_mcap(f)
-    offset, op, head, body = _read_record(f, size)
-    if op != OP_HEADER:
-        raise _CorruptError(offset, f"first record is 0x{op:02x}, not a header")
-    while op != OP_DATA_END:
-        if op == OP_FOOTER:
-            raise _CorruptError(offset, "footer before the data end record")
-        crc = zlib.crc32(body, zlib.crc32(head, crc))
-        scan.data_record(offset, op, body)
-        offset, op, head, body = _read_record(f, size)
-    scan.end_chunk()
-    (data_crc,) = _U32.unpack_from(body, 0)
-    if data_crc and data_crc != crc:
-        raise _CorruptError(offset, f"data section CRC is 0x{crc:08x}, recorded 0x{data_crc:08x}")
-    summary_at, summary_crc = f.tell(), 0
-    offset, op, head, body = _read_record(f, size)
-    while op != OP_FOOTER:
-        summary_crc = zlib.crc32(body, zlib.crc32(head, summary_crc))
-        scan.summary_record(offset, op, body)
-        offset, op, head, body = _read_record(f, size)
-    summary_start, _offsets, recorded = struct.unpack("<QQI", body)
-    if summary_start not in (0, summary_at):
-        raise _CorruptError(
-            offset, f"footer puts the summary at byte {summary_start}, not {summary_at}"
-        )
-    summary_crc = zlib.crc32(body[:_FOOTER_CRC_AT], zlib.crc32(head, summary_crc))
-    if recorded and recorded != summary_crc:
-        raise _CorruptError(
-            offset, f"summary CRC is 0x{summary_crc:08x}, recorded 0x{recorded:08x}"
-        )
-    if f.read() != MAGIC:
-        raise _CorruptError(offset, "no closing magic after the footer")
-    scan.check_statistics()
-    undefined = sorted(cid for cid in scan.counts if cid not in scan.topics)
-    if undefined:
-        raise _CorruptError(None, f"messages on undefined channel id(s) {undefined}")
+        raise WEBagsError(f"cannot read {str(path)!r}: {err.strerror or err}") from err
 
     verified, unverified = [], []
-    if scan.chunks:
-        if scan.chunk_crcs == scan.chunks:
-            verified.append(f"{scan.chunks} chunk CRC(s)")
-        else:
-            missing = scan.chunks - scan.chunk_crcs
-            unverified.append(f"{missing} of {scan.chunks} chunk(s) carry no CRC")
-            if scan.chunk_crcs:
-                verified.append(f"{scan.chunk_crcs} chunk CRC(s)")
-    (verified if data_crc else unverified).append("data section CRC" + ("" if data_crc else " (0)"))
-    (verified if recorded else unverified).append("summary CRC" + ("" if recorded else " (0)"))
-    if scan.statistics is not None:
+    if counts.chunks:
+        if counts.chunk_crcs:
+            verified.append(f"{counts.chunk_crcs} chunk CRC(s)")
+        if counts.chunk_crcs < counts.chunks:
+            unverified.append(
+                f"{counts.chunks - counts.chunk_crcs} of {counts.chunks} chunk(s) carry no CRC"
+            )
+    (verified if counts.data_crc else unverified).append(
+        "data section CRC" + ("" if counts.data_crc else " (0)")
+    )
+    (verified if summary_crc else unverified).append(
+        "summary CRC" + ("" if summary_crc else " (0)")
+    )
+    if counts.statistics is not None:
         verified.append("counts of the statistics record")
     else:
         unverified.append("no statistics record")
-    if scan.indexed_chunks:
-        verified.append("counts of the message indexes")
-    counts: Counter[str] = Counter()
-    for cid, n in scan.counts.items():
-        counts[scan.topics[cid]] += n
-    for topic in scan.topics.values():
-        counts.setdefault(topic, 0)
-    return StorageScan(dict(counts), tuple(verified), tuple(unverified), scan.zero_chunk_messages())
-
-
-# ---------------------------------------------------------------------- sealing
-
-
-def seal_mcap(path: str | Path) -> None:
-    """Write the chunk, data section and summary CRCs into the mcap file at ``path`` in place.
-
-    For the uncompressed files rosbags writes (all CRCs 0); each record is read once, one at a
-    time, so memory stays at one chunk (rosbags closes a chunk at 1 MiB).
-    """
-    path = Path(path)
-    size = path.stat().st_size
-    try:
-        with path.open("r+b") as f:
-            crc = _open_mcap(f)
-            offset, op, head, body = _read_record(f, size)
-            while op != OP_DATA_END:
-                if op == OP_FOOTER:
-                    raise _CorruptError(offset, "footer before the data end record")
-                if op == OP_CHUNK:
-                    chunk_crc = _U32.pack(zlib.crc32(_chunk(body, offset).records))
-                    body = body[:_CHUNK_CRC_AT] + chunk_crc + body[_CHUNK_CRC_AT + 4 :]
-                    _patch(f, offset + _HEAD.size + _CHUNK_CRC_AT, chunk_crc)
-                crc = zlib.crc32(body, zlib.crc32(head, crc))
-                offset, op, head, body = _read_record(f, size)
-            _patch(f, offset + _HEAD.size, _U32.pack(crc))
-            summary_crc = 0
-            offset, op, head, body = _read_record(f, size)
-            while op != OP_FOOTER:
-                summary_crc = zlib.crc32(body, zlib.crc32(head, summary_crc))
-                offset, op, head, body = _read_record(f, size)
-            if _U64.unpack_from(body, 0)[0] == 0:
-                summary_crc = 0  # no summary section: the CRC covers the footer alone
-            summary_crc = zlib.crc32(body[:_FOOTER_CRC_AT], zlib.crc32(head, summary_crc))
-            _patch(f, offset + _HEAD.size + _FOOTER_CRC_AT, _U32.pack(summary_crc))
-    except _CorruptError as err:
-        raise WEBagsError(f"cannot seal mcap file {str(path)!r}: {err}") from err
-
-
-def _patch(f: BinaryIO, at: int, data: bytes) -> None:
-    back = f.tell()
-    f.seek(at)
-    f.write(data)
-    f.seek(back)
+    per_topic: Counter[str] = Counter()
+    for cid, n in counts.messages.items():
+        per_topic[counts.topics[cid]] += n
+    for topic in counts.topics.values():
+        per_topic.setdefault(topic, 0)
+    types = {counts.topics[cid]: t for cid, t in counts.types.items() if t}
+    return StorageScan(dict(per_topic), tuple(verified), tuple(unverified), types)
 
 
 # ---------------------------------------------------------------------- sqlite3

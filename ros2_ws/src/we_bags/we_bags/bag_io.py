@@ -16,12 +16,25 @@ Reuse (e.g. for recorded evaluation episodes)::
     for rec in read_bag(in_dir, {f"{DEFAULT_NAMESPACE}/{HUMAN_TWIST}": TWIST_STAMPED}):
         plain = twist_from_twist_stamped(rec.msg)  # we_filter.messages
 
+Which library does what, and why:
+
+* mcap files are written and read with the ``mcap`` library (:mod:`we_bags.mcap_storage`), the
+  format's own implementation: it writes the chunk, data section and summary CRCs while it writes,
+  checks them when it reads, and has no trouble with log time 0;
+* rosbags stays for what it does well and the ``mcap`` library does not do: the rosbag2 half of a
+  bag (metadata.yaml version 9, as ``ros2 bag`` reads it: rosbags' ``Writer`` and ``Reader``), the
+  sqlite3 storage, and CDR (de)serialisation with the Jazzy typestore, which needs no ROS install
+  (rclpy's ``serialize_message`` would need the message packages imported and a typestore for the
+  bag tools' plain data all the same).
+
 Nothing is lost silently. :func:`read_bag` first runs :func:`verify_bag`: every storage file is
-read by :mod:`we_bags.bag_integrity` (not by rosbags), each CRC it holds is checked and each
-topic's message count must equal metadata.yaml's; at the end of the messages the count rosbags
-delivered must equal it too. The mcap files :class:`BagWriter` writes carry chunk, data section
-and summary CRCs (rosbags 0.10.9 writes them as 0; the writer fills them in before the bag is moved
-into place). sqlite3 storage has no checksums: only its counts and SQLite's own structure check.
+read by :mod:`we_bags.bag_integrity`, each CRC it holds is checked and each topic's message count
+must equal metadata.yaml's and the file's statistics; at the end of the messages the count
+delivered must equal it too. sqlite3 storage has no checksums: only its counts and SQLite's own
+structure check. A topic whose type the Jazzy typestore does not know (test_msgs, a service's
+event type) is counted and verified like any other and reported in
+:attr:`BagIntegrity.undecoded`; :func:`read_bag` yields its messages undecoded (the CDR bytes,
+``decoded=False``) rather than calling a valid bag corrupt.
 
 Every failure (missing, corrupt or inconsistent bag, topic of the wrong type, existing or
 unwritable output, full disk) raises :class:`~we_bags.errors.WEBagsError`; a
@@ -36,12 +49,12 @@ import shutil
 import tempfile
 from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 from we_filter.messages import (
     DIAGNOSTIC_ARRAY,
@@ -52,8 +65,9 @@ from we_filter.messages import (
     MessageBuilder,
 )
 
-from we_bags.bag_integrity import StorageScan, scan_mcap, scan_sqlite3, seal_mcap
+from we_bags.bag_integrity import StorageScan, scan_mcap, scan_sqlite3
 from we_bags.errors import WEBagsError
+from we_bags.mcap_storage import BagFileWriter, mcap_messages
 
 __all__ = [
     "DIAGNOSTIC_ARRAY",
@@ -98,23 +112,34 @@ diagnostics_msg = _BUILD.diagnostics
 
 @dataclass(frozen=True, slots=True)
 class BagRecord:
-    """One message of a bag: its topic, type, log (receive) time in ns and deserialised message."""
+    """One message of a bag: its topic, type, log (receive) time in ns and deserialised message
+    (``decoded``), or its CDR bytes (a type the Jazzy typestore does not know, or
+    ``deserialize=False``)."""
 
     topic: str
     msgtype: str
     log_time_ns: int
     msg: Any
+    decoded: bool = True
 
 
-def _open_reader(path: Path) -> Reader:
+def _open_reader(path: Path, *, storage: bool = True) -> Reader:
+    """rosbags' reader of the bag at ``path``: its metadata.yaml always, and (``storage``) its
+    storage files opened (sqlite3 bags; mcap files are the ``mcap`` library's)."""
     if not path.exists():
         raise WEBagsError(f"input bag {str(path)!r} does not exist")
     try:
         reader = Reader(path)
-        reader.open()
+        if storage:
+            reader.open()
     except Exception as err:  # rosbags raises several types for unreadable storage
         raise WEBagsError(f"cannot open bag {str(path)!r}: {err}") from err
     return reader
+
+
+def _is_mcap(reader: Reader) -> bool:
+    storage = str(reader.metadata["storage_identifier"])
+    return storage == "mcap" and reader.compression_mode != "file"
 
 
 def _metadata_counts(reader: Reader) -> Counter[str]:
@@ -127,34 +152,34 @@ def _metadata_counts(reader: Reader) -> Counter[str]:
 @dataclass(frozen=True, slots=True)
 class BagIntegrity:
     """What :func:`verify_bag` checked in a bag: its storage, the messages of each topic (counted
-    in the storage files), the checks made and those the storage gives no means for."""
+    in the storage files), the checks made and those the storage gives no means for, and the
+    topics (to their types) whose type the Jazzy typestore does not know: counted, not decoded."""
 
     storage: str
     message_counts: dict[str, int]
     verified: tuple[str, ...]
     unverified: tuple[str, ...]
+    undecoded: dict[str, str] = field(default_factory=dict)
 
 
 def verify_bag(path: str | os.PathLike[str]) -> BagIntegrity:
     """Check the bag's storage files against their own checksums and metadata.yaml's counts.
 
-    A topic whose count in the files differs from metadata.yaml's, a bad CRC, a broken structure,
-    or mcap chunks that rosbags' reader would skip (log time 0) raise naming the topic and both
-    counts, or the file and byte.
+    A topic whose count in the files differs from metadata.yaml's, a bad CRC, a broken structure
+    or a count that differs from the file's statistics raise naming the topic and both counts, or
+    the file and byte.
     """
     path = Path(path)
-    reader = _open_reader(path)
-    try:
-        storage = str(reader.metadata["storage_identifier"])
-        expected = _metadata_counts(reader)
-        files = list(reader.paths)
-        whole_file_compression = reader.compression_mode == "file"
-    finally:
-        reader.close()
+    reader = _open_reader(path, storage=False)
+    storage = str(reader.metadata["storage_identifier"])
+    expected = _metadata_counts(reader)
+    files = list(reader.paths)
+    undecoded = _undecoded({c.topic: c.msgtype for c in reader.connections})
     checked = f"message counts of {len(expected)} topic(s) against metadata.yaml"
-    if whole_file_compression:
+    if reader.compression_mode == "file":
         # Each file is compressed whole; only the count of what rosbags reads is compared.
-        return BagIntegrity(storage, dict(expected), (), ("storage files (compressed whole)",))
+        unverified = ("storage files (compressed whole)",)
+        return BagIntegrity(storage, dict(expected), (), unverified, undecoded)
     scanner = scan_mcap if storage == "mcap" else scan_sqlite3
     scans: list[tuple[str, StorageScan]] = [(f.name, scanner(f)) for f in files]
     counts: Counter[str] = Counter()
@@ -166,25 +191,20 @@ def verify_bag(path: str | os.PathLike[str]) -> BagIntegrity:
                 f"bag {str(path)!r}: metadata.yaml counts {expected[topic]} message(s) on "
                 f"{topic!r}, the {storage} storage holds {counts[topic]}"
             )
-    lost = sum(scan.messages_in_zero_chunks for _name, scan in scans)
-    if lost:
-        raise WEBagsError(
-            f"bag {str(path)!r}: {lost} message(s) are in mcap chunks that start at log time 0, "
-            "which the rosbags reader skips; they would be lost"
-        )
     prefix = (lambda name: f"{name}: ") if len(scans) > 1 else (lambda name: "")
     verified = [checked] + [prefix(n) + v for n, scan in scans for v in scan.verified]
     unverified = [prefix(n) + u for n, scan in scans for u in scan.unverified]
-    return BagIntegrity(storage, dict(counts), tuple(verified), tuple(unverified))
+    return BagIntegrity(storage, dict(counts), tuple(verified), tuple(unverified), undecoded)
+
+
+def _undecoded(types: Mapping[str, str]) -> dict[str, str]:
+    return {topic: t for topic, t in sorted(types.items()) if t not in TYPESTORE.types}
 
 
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
-    """Topic name to message type of the bag at ``path``."""
-    reader = _open_reader(Path(path))
-    try:
-        return {c.topic: c.msgtype for c in reader.connections}
-    finally:
-        reader.close()
+    """Topic name to message type of the bag at ``path`` (from its metadata.yaml)."""
+    reader = _open_reader(Path(path), storage=False)
+    return {c.topic: c.msgtype for c in reader.connections}
 
 
 def read_bag(
@@ -199,14 +219,17 @@ def read_bag(
 
     First :func:`verify_bag` (unless ``verify`` is false: the caller ran it). A topic in
     ``required`` that is absent, or any listed topic recorded with another type, raises before the
-    first message; a corrupt message raises when it is reached, and a topic of which rosbags
-    delivered another number of messages than metadata.yaml counts raises after the last one. With
-    ``deserialize=False`` each record's ``msg`` is the stored CDR bytes (a player republishes them).
+    first message; a corrupt message raises when it is reached, and a topic of which another
+    number of messages was read than metadata.yaml counts raises after the last one. With
+    ``deserialize=False`` each record's ``msg`` is the stored CDR bytes (a player republishes them);
+    so is that of a type the Jazzy typestore does not know (``decoded`` false).
     """
     path = Path(path)
     if verify:
         verify_bag(path)
-    reader = _open_reader(path)
+    reader = _open_reader(path, storage=False)
+    if not _is_mcap(reader):
+        reader = _open_reader(path)
     try:
         expected = _metadata_counts(reader)
         present = {c.topic: c.msgtype for c in reader.connections}
@@ -226,27 +249,34 @@ def read_bag(
                     f"topic {topic!r} in bag {str(path)!r} has type {msgtype}, expected "
                     f"{' or '.join(allowed)}"
                 )
-        wanted = [c for c in reader.connections if c.topic in topics]
+        wanted = {c.topic: c.msgtype for c in reader.connections if c.topic in topics}
         if not wanted:
             return
-        stream = reader.messages(connections=wanted)
+        if _is_mcap(reader):
+            stream: Iterator[tuple[str, int, Any]] = mcap_messages(reader.paths, list(wanted))
+        else:
+            conns = [c for c in reader.connections if c.topic in wanted]
+            stream = ((c.topic, t, raw) for c, t, raw in reader.messages(connections=conns))
+        decode = {t: deserialize and m in TYPESTORE.types for t, m in wanted.items()}
         delivered: Counter[str] = Counter()
         while True:
             try:
                 item = next(stream, None)
                 if item is None:
-                    _check_delivered(path, {c.topic for c in wanted}, expected, delivered)
+                    _check_delivered(path, set(wanted), expected, delivered)
                     return
-                conn, log_time, raw = item
-                msg = TYPESTORE.deserialize_cdr(raw, conn.msgtype) if deserialize else bytes(raw)
+                topic, log_time, raw = item
+                msgtype = wanted[topic]
+                msg = TYPESTORE.deserialize_cdr(raw, msgtype) if decode[topic] else bytes(raw)
             except WEBagsError:
                 raise
-            except Exception as err:  # corrupt chunk or message: rosbags/struct/zstd errors
+            except Exception as err:  # corrupt chunk or message: mcap/rosbags/struct/zstd errors
                 raise WEBagsError(f"bag {str(path)!r} is corrupt: {err}") from err
-            delivered[conn.topic] += 1
-            yield BagRecord(conn.topic, conn.msgtype, int(log_time), msg)
+            delivered[topic] += 1
+            yield BagRecord(topic, msgtype, int(log_time), msg, decode[topic] or not deserialize)
     finally:
-        reader.close()
+        if reader.storage is not None:
+            reader.close()
 
 
 def _check_delivered(
@@ -285,7 +315,7 @@ class BagWriter:
         if unknown:
             raise WEBagsError(f"message type(s) {', '.join(unknown)} are not Jazzy types")
         self._tmpdir: Path | None = None
-        self._writer: Writer | None = None
+        self._writer: BagFileWriter | None = None
         self._connections: dict[str, Any] = {}
         self.counts: dict[str, int] = dict.fromkeys(self._topics, 0)
 
@@ -303,7 +333,7 @@ class BagWriter:
                 f"{err.strerror or err}"
             ) from err
         try:
-            self._writer = Writer(
+            self._writer = BagFileWriter(
                 self._tmpdir / self.path.name, version=9, storage_plugin=self._plugin
             )
             self._writer.open()
@@ -351,10 +381,8 @@ class BagWriter:
         if conn is None:
             declared = ", ".join(self._topics)
             raise WEBagsError(f"topic {topic!r} was not declared (declared: {declared})")
-        if int(log_time_ns) <= 0:
-            # rosbags' mcap reader skips every chunk whose first message has log time 0, so such
-            # a bag would read back silently empty; ros2 bag record never writes one.
-            raise WEBagsError(f"log time must be positive (ns), got {log_time_ns}")
+        if int(log_time_ns) < 0:
+            raise WEBagsError(f"log time must not be negative (ns), got {log_time_ns}")
         try:
             self._writer.write(conn, int(log_time_ns), data)
         except Exception as err:  # OSError (a full disk) from mcap, sqlite3.Error from sqlite3
@@ -377,11 +405,7 @@ class BagWriter:
         try:
             self._writer.close()
             self._writer = None
-            staged = self._tmpdir / self.path.name
-            if self._plugin == StoragePlugin.MCAP:
-                for data_file in sorted(staged.glob("*.mcap")):
-                    seal_mcap(data_file)
-            os.rename(staged, self.path)
+            os.rename(self._tmpdir / self.path.name, self.path)
         except Exception as err:
             self._discard()
             raise WEBagsError(

@@ -19,7 +19,8 @@ are checked as the node checks them (exact types: ``1.0`` for a double); remappi
 rules (``__ns:=``, ``__node:=``, ``[node:]FROM:=TO`` on expanded names).
 
 Before anything is written the input bag is verified (:func:`~we_bags.bag_io.verify_bag`: the
-storage's own CRCs and counts against metadata.yaml), and after the last message the number of
+storage's own CRCs and counts against metadata.yaml; topics of types unknown here are counted and
+listed as not decoded, never called corrupt), and after the last message the number of
 messages read must equal metadata.yaml's: a bag that reads incomplete is refused, never replayed
 in part. A replay in which a channel with human input made no filter step (every input refused,
 say a bag in another frame) is refused as well, naming the counters.
@@ -498,6 +499,9 @@ def _report(result: ReplayResult, output: Path) -> None:
         print(f"we_filter_replay: input verified: {', '.join(result.integrity.verified)}")
         if result.integrity.unverified:
             print(f"we_filter_replay: not verifiable: {', '.join(result.integrity.unverified)}")
+        if result.integrity.undecoded:
+            kinds = ", ".join(f"{t} [{m}]" for t, m in result.integrity.undecoded.items())
+            print(f"we_filter_replay: not decoded (types unknown here; counted): {kinds}")
     refused = {topic: n for topic, n in result.refused.items() if n}
     if refused:
         print(f"we_filter_replay: refused inputs: {refused}")
