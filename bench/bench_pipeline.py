@@ -69,7 +69,7 @@ PIPELINE_WARMUP_S = 6.0  # after the first filtered twist: discovery done, Media
 PIPELINE_WINDOW_S = 20.0
 STARTUP_TIMEOUT_S = 60.0
 LIVE_TIMEOUT_S = 600.0
-OPERATOR_HZ = 30.0  # hand_tracker's source_fps and sim_operator's rate_hz
+OPERATOR_HZ = 30.0  # hand_tracker's source_rate_hz and sim_operator's rate_hz
 
 
 def wait_until(predicate, timeout_s: float) -> bool:

@@ -68,7 +68,7 @@ def stale_planner_bound_s(filter_params: Mapping[str, Any], human_period_s: floa
     whatever the human input's rate, so the human period does not matter (``STOP_MARGIN_S`` for
     the scheduling, as above). With it off the robot input's age is checked only when the filter
     steps, at each human twist: the first step after the deadline publishes zero, at most one
-    human period (the tracker's ``source_fps``) after it.
+    human period (the tracker's ``source_rate_hz``) after it.
     """
     config = _filter_config(filter_params)
     period_s = 0.0 if config.rate_limits.enabled else human_period_s
@@ -189,8 +189,8 @@ def stopped_after_restarts(live_pipeline: LivePipeline, planner_restarted: Resta
 
 
 def _human_period_s(pipeline: LivePipeline) -> float:
-    tracker = parameters_of(pipeline.group.commands["hand_tracker"], {"source_fps": 30.0})
-    return 1.0 / float(tracker["source_fps"])
+    tracker = parameters_of(pipeline.group.commands["hand_tracker"], {"source_rate_hz": 30.0})
+    return 1.0 / float(tracker["source_rate_hz"])
 
 
 def test_killing_the_hand_tracker_ramps_to_one_zero_twist_within_the_deadman_bound_then_silence(

@@ -897,7 +897,7 @@ def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[C
     )
     limits = filter_limits(next(c for c in prepared.commands if c.label == "we_filter"))
     tracker = parameters_of(next(c for c in prepared.commands if c.label == "hand_tracker"))
-    human_period = 1.0 / float(tracker.get("source_fps", HUMAN_HZ))
+    human_period = 1.0 / float(tracker.get("source_rate_hz", HUMAN_HZ))
     probe = _pipeline_probe()
     group = ProcessGroup(prepared.commands, env=prepared.env, log_dir=prepared.log_dir)
     events: list[dict[str, Any]] = []

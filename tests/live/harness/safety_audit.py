@@ -193,7 +193,7 @@ past its deadline must be answered (a ramp step, a zero) within this."""
 
 MAX_STEP_S = 1.0 / 30.0
 """Longest interval (s) over which the audit lets one change of the command spread: one frame of
-the pipeline's slowest command source, the hand tracker's 30 Hz camera (``source_fps``). A
+the pipeline's slowest command source, the hand tracker's 30 Hz camera (``source_rate_hz``). A
 consumer holds a command until the next arrives, so after a longer silence the change happens at
 once and is not spread over the silence."""
 

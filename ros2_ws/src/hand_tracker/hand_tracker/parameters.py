@@ -1,10 +1,12 @@
 """The ``hand_tracker`` node's parameters (ROS-free): one specification each, and their settings.
 
-Every parameter sets the field of the same name of one frozen library config
-(:data:`VALIDATED_BY`): its default is that field's default and its range the config's
+Every parameter sets one field of one frozen library config (:data:`VALIDATED_BY`), the field
+of the same name or, for a parameter renamed to the naming rule of docs/conventions.md, the field
+its :data:`FIELD_OF` names: its default is that field's default and its range the config's
 ``RANGES`` entry (``hand_tracker.ranges``), so the node, the library and the docs cannot drift
-apart. :func:`settings_from_parameters` checks values as rclpy does (exact type, range) and
-builds the configs, which check the rest: the axis map, non-empty frame ids, a closed aperture
+apart. A renamed parameter's old name is refused at start-up naming the new one.
+:func:`settings_from_parameters` checks values as rclpy does (exact type, range) and builds the
+configs, which check the rest: the axis map, non-empty frame ids, a closed aperture
 ratio below the open one. Every parameter is read once at start-up (read-only).
 
 ``source`` is dynamically typed in the node (:data:`DYNAMICALLY_TYPED`): ``-p source:=0``
@@ -30,6 +32,7 @@ from .tracker import Clutch, HandTracker, Smoothing
 
 __all__ = [
     "DYNAMICALLY_TYPED",
+    "FIELD_OF",
     "PARAMETERS",
     "VALIDATED_BY",
     "HandTrackerSettings",
@@ -44,17 +47,24 @@ class _Field:
     config: type
     name: str
     description: str
+    field: str = ""
+    """The config's field, when the parameter was renamed from it (its former name)."""
+
+    @property
+    def attribute(self) -> str:
+        return self.field or self.name
 
     @property
     def spec(self) -> ParameterSpec:
-        default = getattr(self.config(), self.name)
+        default = getattr(self.config(), self.attribute)
         return ParameterSpec(
             self.name,
             _KIND_OF_TYPE[type(default)],
             default,
             self.description,
-            bounds=self.config.RANGES.get(self.name),  # type: ignore[attr-defined]
+            bounds=self.config.RANGES.get(self.attribute),  # type: ignore[attr-defined]
             read_only=True,
+            former_names=(self.field,) if self.field else (),
         )
 
 
@@ -62,7 +72,8 @@ _FIELDS = (
     _Field(InputConfig, "source", "OpenCV input: a camera device index (`0`, an integer or a "
            "string), a video file or a folder of images (jpg, jpeg, png, bmp, in name order); "
            "`''` subscribes to the camera image topic."),
-    _Field(InputConfig, "source_fps", "Rate (Hz) at which the OpenCV source is read."),
+    _Field(InputConfig, "source_rate_hz", "Rate (Hz) at which the OpenCV source is read.",
+           "source_fps"),
     _Field(InputConfig, "source_loop", "Restart a video file or image folder at its end "
            "(otherwise tracking ends there, with one zero twist if a hand was tracked, and the "
            "node stops reading)."),
@@ -88,11 +99,12 @@ _FIELDS = (
            "aperture 0."),
     _Field(PalmModel, "aperture_open_ratio", "Ratio that reads as aperture 1 (must exceed the "
            "closed ratio)."),
-    _Field(Smoothing, "min_cutoff", "One Euro cutoff (Hz) of a still hand; lower: less jitter, "
-           "more lag."),
+    _Field(Smoothing, "min_cutoff_hz", "One Euro cutoff (Hz) of a still hand; lower: less jitter, "
+           "more lag.", "min_cutoff"),
     _Field(Smoothing, "beta", "One Euro speed coefficient (Hz per unit/s); higher: less lag "
            "when moving fast."),
-    _Field(Smoothing, "d_cutoff", "One Euro cutoff (Hz) of the derivative estimate."),
+    _Field(Smoothing, "d_cutoff_hz", "One Euro cutoff (Hz) of the derivative estimate.",
+           "d_cutoff"),
     _Field(TwistMapping, "axis_map", "Robot x, y, z as signed camera optical axes, a signed "
            "permutation of x, y, z such as `-z,x,-y`."),
     _Field(TwistMapping, "linear_gain", "Robot m/s per hand m/s."),
@@ -102,13 +114,15 @@ _FIELDS = (
     _Field(TwistMapping, "dead_band_angular", "Soft dead band of each angular component "
            "(rad/s)."),
     _Field(TwistMapping, "dead_band_gripper", "Soft dead band of the gripper velocity (m/s)."),
-    _Field(TwistMapping, "max_linear_speed", "Limit on the norm of the linear velocity (m/s)."),
-    _Field(TwistMapping, "max_angular_speed", "Limit on the norm of the angular velocity "
-           "(rad/s)."),
-    _Field(TwistMapping, "max_gripper_speed", "Limit on the gripper velocity (m/s)."),
+    _Field(TwistMapping, "max_linear", "Limit on the norm of the linear velocity (m/s).",
+           "max_linear_speed"),
+    _Field(TwistMapping, "max_angular", "Limit on the norm of the angular velocity "
+           "(rad/s).", "max_angular_speed"),
+    _Field(TwistMapping, "max_gripper", "Limit on the gripper velocity (m/s).",
+           "max_gripper_speed"),
     _Field(Clutch, "max_frame_gap_s", "A longer gap between frames re-anchors the clutch (s)."),
-    _Field(Clutch, "max_hand_speed", "A faster raw palm motion (m/s) is a detection glitch: "
-           "re-anchor instead of commanding it."),
+    _Field(Clutch, "max_hand_linear", "A faster raw palm motion (m/s) is a detection glitch: "
+           "re-anchor instead of commanding it.", "max_hand_speed"),
     _Field(Clutch, "engage_frames", "Consecutive frames with a hand before the clutch engages."),
 )  # fmt: skip
 
@@ -116,7 +130,10 @@ PARAMETERS: tuple[ParameterSpec, ...] = tuple(field.spec for field in _FIELDS)
 """Every parameter of the node, in the order of the docs."""
 
 VALIDATED_BY: Mapping[str, type] = MappingProxyType({f.name: f.config for f in _FIELDS})
-"""Parameter name to the library config whose field of that name it sets."""
+"""Parameter name to the library config whose field it sets."""
+
+FIELD_OF: Mapping[str, str] = MappingProxyType({f.name: f.attribute for f in _FIELDS})
+"""Parameter name to the name of the config field it sets."""
 
 DYNAMICALLY_TYPED = frozenset({"source"})
 """Parameters the node declares with dynamic typing (a string or an integer)."""
@@ -154,7 +171,7 @@ def settings_from_parameters(values: Mapping[str, Any]) -> HandTrackerSettings:
     checked = check_parameters(PARAMETERS, given, HandTrackerError)
 
     def build(config: type) -> Any:
-        return config(**{f.name: checked[f.name] for f in _FIELDS if f.config is config})
+        return config(**{f.attribute: checked[f.name] for f in _FIELDS if f.config is config})
 
     return HandTrackerSettings(
         input=build(InputConfig),

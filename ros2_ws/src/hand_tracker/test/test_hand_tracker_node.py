@@ -7,7 +7,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.hand_tracker_node import HandTrackerNode, main
 from hand_tracker.messages import CAMERA_DEPTH, CAMERA_IMAGE
-from hand_tracker.parameters import DYNAMICALLY_TYPED, PARAMETERS, VALIDATED_BY
+from hand_tracker.parameters import DYNAMICALLY_TYPED, FIELD_OF, PARAMETERS, VALIDATED_BY
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
@@ -180,7 +180,7 @@ def test_folder_source_is_played_then_a_zero_twist_ends_it(
         detector=Script(hands),
         parameter_overrides=[
             Parameter("source", value=str(tmp_path)),
-            Parameter("source_fps", value=100.0),
+            Parameter("source_rate_hz", value=100.0),
             Parameter("engage_frames", value=2),
         ],
     )
@@ -205,7 +205,7 @@ def test_source_given_as_an_integer_opens_that_camera_device(make_node, capfd):
 def test_parameter_defaults_match_the_library_defaults(make_node):
     node = make_node(HandTrackerNode, namespace="/teleop", detector=Script())
     for name, config in VALIDATED_BY.items():
-        assert node.get_parameter(name).value == getattr(config(), name), name
+        assert node.get_parameter(name).value == getattr(config(), FIELD_OF[name]), name
 
 
 def _declared(make_node, node):
@@ -306,9 +306,20 @@ def test_zero_image_stamps_are_replaced_by_the_node_clock(
 
 
 def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
-    status = main(["hand_tracker_node", "--ros-args", "-p", "source_fps:=30"])
+    status = main(["hand_tracker_node", "--ros-args", "-p", "source_rate_hz:=30"])
     err = capfd.readouterr().err
     assert status == 1
     assert "refusing to start" in err
-    assert "source_fps" in err
+    assert "source_rate_hz" in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("old", "new"), [("source_fps", "source_rate_hz"), ("max_hand_speed", "max_hand_linear")]
+)
+def test_main_refuses_a_renamed_parameter_by_its_old_name_naming_the_new_one(capfd, old, new):
+    status = main(["hand_tracker_node", "--ros-args", "-p", f"{old}:=30.0"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert f"refusing to start: parameter '{old}' was renamed '{new}'" in err
     assert "Traceback" not in err

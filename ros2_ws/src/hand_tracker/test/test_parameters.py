@@ -9,6 +9,7 @@ from hand_tracker.mapping import TwistMapping
 from hand_tracker.palm import PalmModel
 from hand_tracker.parameters import (
     DYNAMICALLY_TYPED,
+    FIELD_OF,
     PARAMETERS,
     VALIDATED_BY,
     HandTrackerSettings,
@@ -49,14 +50,14 @@ def _bounds_cases(include):
 def test_names_are_unique_and_each_is_a_field_of_its_config():
     assert len(BY_NAME) == len(PARAMETERS)
     for name, config in VALIDATED_BY.items():
-        assert hasattr(config(), name), name
-    assert set(VALIDATED_BY) == set(BY_NAME)
+        assert hasattr(config(), FIELD_OF[name]), name
+    assert set(VALIDATED_BY) == set(BY_NAME) == set(FIELD_OF)
 
 
 @pytest.mark.parametrize("spec", PARAMETERS, ids=lambda spec: spec.name)
 def test_every_default_passes_its_own_check_and_is_the_library_default(spec):
     assert check_parameter(spec, spec.default, HandTrackerError) == spec.default
-    assert spec.default == getattr(VALIDATED_BY[spec.name](), spec.name)
+    assert spec.default == getattr(VALIDATED_BY[spec.name](), FIELD_OF[spec.name])
     assert spec.read_only
 
 
@@ -79,7 +80,7 @@ def test_the_frame_defaults_are_the_interface_frames():
 
 @pytest.mark.parametrize("spec", PARAMETERS, ids=lambda spec: spec.name)
 def test_every_range_is_the_range_its_config_checks(spec):
-    assert spec.bounds == VALIDATED_BY[spec.name].RANGES.get(spec.name)
+    assert spec.bounds == VALIDATED_BY[spec.name].RANGES.get(FIELD_OF[spec.name])
 
 
 @pytest.mark.parametrize(("spec", "side", "bound"), _bounds_cases(lambda name, side: True))
@@ -87,8 +88,8 @@ def test_a_value_just_outside_a_bound_is_refused_by_the_spec_and_the_library(spe
     value = _outside(bound, side)
     with pytest.raises(HandTrackerError, match=spec.name):
         check_parameter(spec, value, HandTrackerError)
-    with pytest.raises(HandTrackerError, match=spec.name):
-        VALIDATED_BY[spec.name](**{spec.name: value})
+    with pytest.raises(HandTrackerError, match=FIELD_OF[spec.name]):
+        VALIDATED_BY[spec.name](**{FIELD_OF[spec.name]: value})
 
 
 # An open ratio of 0 is below every closed ratio (>= 0): the config refuses the pair.
@@ -98,7 +99,8 @@ def test_a_value_just_outside_a_bound_is_refused_by_the_spec_and_the_library(spe
 )
 def test_a_value_at_a_bound_is_taken_by_the_spec_and_the_library(spec, side, bound):
     assert check_parameter(spec, bound, HandTrackerError) == bound
-    assert getattr(VALIDATED_BY[spec.name](**{spec.name: bound}), spec.name) == bound
+    field = FIELD_OF[spec.name]
+    assert getattr(VALIDATED_BY[spec.name](**{field: bound}), field) == bound
 
 
 @pytest.mark.parametrize(
@@ -109,14 +111,16 @@ def test_a_value_at_a_bound_is_taken_by_the_spec_and_the_library(spec, side, bou
 def test_an_infinite_value_is_refused_by_the_spec_and_the_library(spec):
     with pytest.raises(HandTrackerError, match=spec.name):
         check_parameter(spec, math.inf, HandTrackerError)
-    with pytest.raises(HandTrackerError, match=spec.name):
-        VALIDATED_BY[spec.name](**{spec.name: math.inf})
+    with pytest.raises(HandTrackerError, match=FIELD_OF[spec.name]):
+        VALIDATED_BY[spec.name](**{FIELD_OF[spec.name]: math.inf})
 
 
 @pytest.mark.parametrize(
     ("values", "match"),
     [
-        ({"source_fps": 30}, "source_fps.*decimal point"),
+        ({"source_rate_hz": 30}, "source_rate_hz.*decimal point"),
+        ({"source_fps": 30.0}, "'source_fps' was renamed 'source_rate_hz'"),
+        ({"max_linear_speed": 0.25}, "'max_linear_speed' was renamed 'max_linear'"),
         ({"palm_size_m": 0.0}, "palm_size_m"),
         ({"axis_map": "x,x,z"}, "axis map"),
         ({"robot_frame": " "}, "robot_frame"),

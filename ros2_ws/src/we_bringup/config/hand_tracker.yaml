@@ -3,7 +3,7 @@
 /**/hand_tracker:
   ros__parameters:
     # input (source: '' reads the hand_camera/image_raw topic)
-    source_fps: 30.0
+    source_rate_hz: 30.0
     robot_frame: panda_link0
     camera_frame: hand_camera_optical_frame
     publish_image: false
@@ -20,9 +20,9 @@
     aperture_closed_ratio: 0.5
     aperture_open_ratio: 1.2
     # One Euro smoothing
-    min_cutoff: 1.5
+    min_cutoff_hz: 1.5
     beta: 0.5
-    d_cutoff: 1.0
+    d_cutoff_hz: 1.0
     # camera-to-robot mapping: robot x, y, z as signed camera optical axes
     axis_map: "-z,x,-y"
     linear_gain: 1.0
@@ -31,10 +31,10 @@
     dead_band_linear: 0.01
     dead_band_angular: 0.05
     dead_band_gripper: 0.005
-    max_linear_speed: 0.25
-    max_angular_speed: 1.0
-    max_gripper_speed: 0.1
+    max_linear: 0.25
+    max_angular: 1.0
+    max_gripper: 0.1
     # clutch
     max_frame_gap_s: 0.5
-    max_hand_speed: 3.0
+    max_hand_linear: 3.0
     engage_frames: 5
