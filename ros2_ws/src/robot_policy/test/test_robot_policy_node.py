@@ -12,7 +12,7 @@ from robot_policy.robot_policy_node import RobotPolicyNode, main
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-SIM_TIME = [Parameter("use_sim_time", value=True), Parameter("goal_noise", value=0.0)]
+SIM_TIME = [Parameter("use_sim_time", value=True), Parameter("goal_noise_m", value=0.0)]
 
 
 @pytest.fixture
@@ -73,7 +73,7 @@ def test_stale_pose_gives_zero_twists(make_node, probe, sim_clock, spin_some, sp
     make_node(RobotPolicyNode, namespace="/teleop", parameter_overrides=SIM_TIME)
     sim_clock.set(1.0)
     _send_state(probe, spin_some)
-    for _ in range(40):  # 0.8 s without a new pose; state_timeout is 0.5 s
+    for _ in range(40):  # 0.8 s without a new pose; state_timeout_s is 0.5 s
         sim_clock.advance(0.02)
     spin_some()
     last = probe.twists[-1].twist
@@ -135,7 +135,8 @@ def test_reset_service_restarts_the_planner(make_node, probe, spin_until):
 def test_goal_out_of_reach_is_refused_at_start(make_node):
     with pytest.raises(PolicyError, match="out of reach"):
         make_node(
-            RobotPolicyNode, parameter_overrides=[Parameter("pick_position", value=[1.5, 0.0, 0.2])]
+            RobotPolicyNode,
+            parameter_overrides=[Parameter("pick_position_m", value=[1.5, 0.0, 0.2])],
         )
 
 
@@ -150,4 +151,12 @@ def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
     assert status == 1
     assert "refusing to start" in err
     assert "rate_hz" in err
+    assert "Traceback" not in err
+
+
+def test_main_refuses_a_renamed_parameter_by_its_old_name_naming_the_new_one(capfd):
+    status = main(["robot_policy_node", "--ros-args", "-p", "max_linear_speed:=0.2"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert "refusing to start: parameter 'max_linear_speed' was renamed 'max_linear'" in err
     assert "Traceback" not in err
