@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import signal
+
 import pytest
 import rclpy
 from rclpy.node import Node
@@ -79,6 +82,20 @@ def test_malformed_ros_arguments_exit_2_with_one_line(capfd):
 
 def test_an_external_shutdown_ends_the_spin_with_status_0():
     assert spin_node(_self_stopping_node, name="self_stopping", args=["x"]) == 0
+
+
+def test_a_sigint_ends_the_spin_with_status_0_and_the_handlers_come_back(capfd):
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+    def node_signalling_itself() -> Node:
+        node = Node("signalled")
+        node.create_timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT))
+        return node
+
+    assert spin_node(node_signalling_itself, name="signalled", args=["x"]) == 0
+    assert "SIGINT: shutting down" in capfd.readouterr().err
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    assert not rclpy.ok()
 
 
 def test_an_error_escaping_the_spin_after_shutdown_is_part_of_the_shutdown():

@@ -5,24 +5,39 @@
 on Jazzy). A node that refuses its start-up (a parameter of the wrong type or out of its range, a
 configuration its library refuses) ends with one ``[FATAL] ... refusing to start: <reason>`` line
 and exit status 1, never a traceback; malformed ``--ros-args`` end with one line on stderr and
-exit status 2. An error that escapes the spin after the context was shut down (SIGINT racing a
-message being taken) is part of the shutdown, exit status 0; one while the context is up is a bug
-and propagates. A cleanup that hangs after the spin ended is cut short after
-:data:`CLEANUP_TIMEOUT_S`, with the thread stacks on stderr.
+exit status 2. An error that escapes the spin after the context was shut down (a message being
+taken as the context goes down) is part of the shutdown, exit status 0; one while the context is
+up is a bug and propagates.
+
+Signals. SIGINT and SIGTERM are a request to stop, handled here in the main thread: the spin ends,
+then the node is destroyed and the context shut down, in that order and by this thread alone; a
+second signal during that cleanup changes nothing (no ``KeyboardInterrupt`` out of
+``destroy_node``), and the exit status is 0. rclpy's own handlers are not installed
+(``SignalHandlerOptions.NO``) because on Jazzy they shut the context down from rclpy's signal
+thread (``trigger_guard_conditions(); shutdown_contexts()``) while this thread is already
+destroying the node's entities: two threads tearing down one context, the race behind the rare
+shutdown hang seen in live runs. A signal wakes the executor through Python's wakeup fd
+(:func:`signal.set_wakeup_fd`), read by a small thread that ends the spin (:class:`_StopSignals`).
+A cleanup that still hangs after the spin ended is cut short after :data:`CLEANUP_TIMEOUT_S`, with
+the thread stacks on stderr (a guard only).
 """
 
 from __future__ import annotations
 
 import faulthandler
 import os
+import signal
 import sys
 import threading
 from collections.abc import Callable, Sequence
+from types import FrameType
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from we_common.parameters import RenamedParameterError
 
@@ -30,10 +45,11 @@ __all__ = ["CLEANUP_TIMEOUT_S", "EXIT_BAD_ARGUMENTS", "EXIT_REFUSED", "spin_node
 
 EXIT_REFUSED = 1
 EXIT_BAD_ARGUMENTS = 2
-# destroy_node() + try_shutdown() take milliseconds; once in about ten live runs under load a node
-# never finished them after SIGINT (cause not found yet). The spin is over by then, so the node
-# commands nothing: past this time the stacks go to stderr and the process exits.
+# destroy_node() + try_shutdown() take milliseconds. A guard only (see the module docstring): the
+# spin is over by then, so the node commands nothing; past this time the stacks go to stderr and
+# the process exits.
 CLEANUP_TIMEOUT_S = 5.0
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
@@ -51,6 +67,46 @@ def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
     timer.daemon = True
     timer.start()
     return timer
+
+
+class _StopSignals:
+    """SIGINT and SIGTERM as a request to end the spin of the main thread (``stop`` is done).
+
+    Python runs a signal handler only between bytecodes of the main thread, not while it waits in
+    rcl; the C-level handler does write the signal number to the wakeup fd at once, so a daemon
+    thread reading that fd completes ``stop`` and wakes the executor. The Python handler itself
+    does nothing: no ``KeyboardInterrupt`` can land in a callback or in the cleanup.
+    """
+
+    def __init__(self, executor: SingleThreadedExecutor) -> None:
+        self.stop: Future = Future()
+        self._executor = executor
+        self._read, self._write = os.pipe()
+        os.set_blocking(self._write, False)
+        self._previous = {s: signal.signal(s, self._ignore) for s in _STOP_SIGNALS}
+        self._previous_fd = signal.set_wakeup_fd(self._write, warn_on_full_buffer=False)
+        self._thread = threading.Thread(target=self._relay, name="stop_signals", daemon=True)
+        self._thread.start()
+
+    @staticmethod
+    def _ignore(_signum: int, _frame: FrameType | None) -> None:
+        pass
+
+    def _relay(self) -> None:
+        while data := os.read(self._read, 16):  # b"" once close() closed the write end
+            if not self.stop.done():
+                self.stop.set_result(signal.Signals(data[-1]).name)
+            self._executor.wake()
+
+    def close(self) -> None:
+        """The previous handlers and wakeup fd back; the relay thread ends."""
+        signal.set_wakeup_fd(self._previous_fd)
+        for signum, handler in self._previous.items():
+            if handler is not None:  # None: a handler not set from Python (kept as it is)
+                signal.signal(signum, handler)
+        os.close(self._write)
+        self._thread.join(timeout=1.0)
+        os.close(self._read)
 
 
 _PARAMETER_REFUSALS = (
@@ -71,14 +127,21 @@ def spin_node(
 
     ``refused`` are the package's own start-up errors (its exception type), reported like
     rclpy's parameter refusals. They are caught only while the node is built: an error escaping a
-    callback later is a bug and is not disguised as a refusal.
+    callback later is a bug and is not disguised as a refusal. Called from another thread than the
+    main one (which alone may handle signals), rclpy's signal handlers stay in charge.
     """
+    in_main = threading.current_thread() is threading.main_thread()
     try:
-        rclpy.init(args=None if args is None else list(args))
+        rclpy.init(
+            args=None if args is None else list(args),
+            signal_handler_options=SignalHandlerOptions.NO if in_main else None,
+        )
     except Exception as err:  # rcl's argument parser raises RCLError (not importable as such)
         print(f"{name}: cannot start: {err}", file=sys.stderr)
         return EXIT_BAD_ARGUMENTS
-    node = None
+    node: Node | None = None
+    executor = SingleThreadedExecutor()
+    signals = _StopSignals(executor) if in_main else None
     try:
         try:
             node = make_node()
@@ -86,18 +149,34 @@ def spin_node(
             rclpy.logging.get_logger(name).fatal(f"refusing to start: {err}")
             return EXIT_REFUSED
         try:
-            rclpy.spin(node)
+            _spin(executor, node, signals)
         except Exception:
-            # A SIGINT shuts the context down under a callback that is taking a message; rclpy
-            # then raises from the take (e.g. "Unable to convert call argument"): a shutdown.
+            # The context went down under a callback that was taking a message; rclpy then
+            # raises from the take (e.g. "Unable to convert call argument"): a shutdown.
             if rclpy.ok():
                 raise
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         watchdog = _exit_if_cleanup_hangs(name)
+        executor.shutdown(timeout_sec=0.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if signals is not None:
+            signals.close()  # after the cleanup: a second signal during it changed nothing
         watchdog.cancel()
     return 0
+
+
+def _spin(executor: SingleThreadedExecutor, node: Node, signals: _StopSignals | None) -> None:
+    """Spin ``node`` until the context is shut down or (``signals``) a stop signal arrives."""
+    executor.add_node(node)
+    if signals is None:
+        while rclpy.ok():
+            executor.spin_once()
+        return
+    while rclpy.ok() and not signals.stop.done():
+        executor.spin_once_until_future_complete(signals.stop)
+    if signals.stop.done():
+        rclpy.logging.get_logger(node.get_name()).info(f"{signals.stop.result()}: shutting down")
