@@ -70,7 +70,7 @@ def live(work: Path, mode: str, episodes: int, seed: int, timeout_s: float) -> d
     out = work / f"live_{mode}"
     argv = [_bin("we_pipeline"), "--episodes", str(episodes), "--mode", mode, "--seed", str(seed)]
     # No camera: the video is not needed here, and its renders are the simulation's largest cost
-    argv += ["--out", str(out), "--no-scene-video", "--param", "sim_robot:camera_rate:=0.0"]
+    argv += ["--out", str(out), "--no-scene-video", "--param", "sim_robot:camera_rate_hz:=0.0"]
     started = time.monotonic()
     try:
         result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s)

@@ -10,10 +10,10 @@ uses namespace ``/teleop``):
   (geometry_msgs/PoseStamped, the tool centre point and the object's base),
   ``gripper_opening`` (std_msgs/Float64, m), ``task_status`` (std_msgs/String, JSON object),
   ``camera/image_raw`` (sensor_msgs/Image, rgb8, frame ``sim_camera_optical_frame``, at
-  ``camera_rate``) and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock:=true``;
+  ``camera_rate_hz``) and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock:=true``;
 * service ``~/reset`` (std_srvs/Trigger): a new episode with the next seed.
 
-A wall-clock timer advances the simulation one control tick per ``1 / (control_hz x
+A wall-clock timer advances the simulation one control tick per ``1 / (control_rate_hz x
 real_time_factor)`` s and publishes the state after each tick. Ticks that a slow one delayed (a
 camera render takes longer than a control period) run on the next call
 (:class:`sim_robot.pacing.TickPacer`), so simulated time keeps up with the wall clock.

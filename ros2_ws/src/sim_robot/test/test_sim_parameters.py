@@ -31,7 +31,7 @@ def test_every_default_lies_in_its_range_and_has_a_matching_type(spec):
 
 def test_values_reach_the_configurations():
     settings = settings_from_parameters(
-        {"holder_x": 0.5, "bin_y": 0.25, "camera_width": 64, "refuse_factor": 3.0, "seed": 9}
+        {"holder_x_m": 0.5, "bin_y_m": 0.25, "camera_width": 64, "refuse_factor": 3.0, "seed": 9}
     )
     assert settings.sim.layout.holder_position == (0.5, -0.15)
     assert settings.sim.layout.bin_position == (0.45, 0.25)
@@ -42,7 +42,31 @@ def test_values_reach_the_configurations():
 
 def test_control_rate_that_does_not_divide_the_physics_rate_is_refused():
     with pytest.raises(SimRobotError, match="divide"):
-        settings_from_parameters({"control_hz": 100.0})
+        settings_from_parameters({"control_rate_hz": 100.0})
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [(former, spec.name) for spec in PARAMETERS for former in spec.former_names],
+)
+def test_a_former_name_is_refused_naming_the_new_one(old, new):
+    with pytest.raises(SimRobotError, match=f"'{old}' was renamed '{new}'"):
+        settings_from_parameters({old: SPECS[new].default})
+
+
+def test_every_parameter_name_follows_the_naming_rule():
+    old_style = (
+        "_speed",
+        "_timeout",
+        "_hz",
+        "_rate",
+        "_limit",
+        "_threshold",
+        "_jitter",
+        "_x",
+        "_y",
+    )
+    assert [n for n in SPECS if n.endswith(old_style) and not n.endswith("_rate_hz")] == []
 
 
 def test_unknown_parameter_is_refused_naming_it():
@@ -57,9 +81,9 @@ def test_defaults_are_the_library_configurations_defaults():
 @pytest.mark.parametrize(
     ("values", "match"),
     [
-        ({"control_hz": 60}, "control_hz.*decimal point"),
+        ({"control_rate_hz": 60}, "control_rate_hz.*decimal point"),
         ({"seed": True}, "seed"),
-        ({"max_linear_speed": 50.0}, "max_linear_speed"),
+        ({"max_linear": 50.0}, "max_linear"),
         ({"camera_width": 2000}, "camera_width"),
     ],
 )

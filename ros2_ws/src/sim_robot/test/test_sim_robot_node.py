@@ -152,7 +152,7 @@ def test_clock_and_camera_are_published_when_asked(make_node, probe, spin_until)
     overrides = [
         *FAST,
         Parameter("publish_clock", value=True),
-        Parameter("camera_rate", value=30.0),
+        Parameter("camera_rate_hz", value=30.0),
         Parameter("camera_width", value=32),
         Parameter("camera_height", value=24),
     ]
@@ -187,19 +187,27 @@ def test_the_simulation_ticks_on_the_wall_clock_even_on_simulated_time(
 
 
 def test_parameter_out_of_its_range_is_refused_at_start(make_node):
-    with pytest.raises(Exception, match="max_linear_speed"):
-        make_node(SimRobotNode, parameter_overrides=[Parameter("max_linear_speed", value=50.0)])
+    with pytest.raises(Exception, match="max_linear"):
+        make_node(SimRobotNode, parameter_overrides=[Parameter("max_linear", value=50.0)])
 
 
 def test_inconsistent_parameters_are_refused_with_a_clear_message(make_node):
     with pytest.raises(SimRobotError, match="divide"):
-        make_node(SimRobotNode, parameter_overrides=[Parameter("control_hz", value=100.0)])
+        make_node(SimRobotNode, parameter_overrides=[Parameter("control_rate_hz", value=100.0)])
 
 
 def test_main_refuses_an_integer_for_a_double_parameter_with_one_line(capfd):
-    status = main(["sim_robot_node", "--ros-args", "-p", "control_hz:=60"])
+    status = main(["sim_robot_node", "--ros-args", "-p", "control_rate_hz:=60"])
     err = capfd.readouterr().err
     assert status == 1
     assert "refusing to start" in err
-    assert "control_hz" in err
+    assert "control_rate_hz" in err
+    assert "Traceback" not in err
+
+
+def test_main_refuses_a_renamed_parameter_by_its_old_name_naming_the_new_one(capfd):
+    status = main(["sim_robot_node", "--ros-args", "-p", "camera_rate:=10.0"])
+    err = capfd.readouterr().err
+    assert status == 1
+    assert "refusing to start: parameter 'camera_rate' was renamed 'camera_rate_hz'" in err
     assert "Traceback" not in err

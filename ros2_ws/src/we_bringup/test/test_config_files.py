@@ -86,6 +86,6 @@ def test_the_file_sets_every_parameter_to_its_default_with_its_type(node):
 
 
 def test_the_checks_refuse_a_value_of_the_wrong_type():
-    values = {**_parameters("sim_robot"), "control_hz": 60}
-    with pytest.raises(ValueError, match="'control_hz' = 60 has type int, expected double"):
+    values = {**_parameters("sim_robot"), "control_rate_hz": 60}
+    with pytest.raises(ValueError, match="'control_rate_hz' = 60 has type int, expected double"):
         check_parameters(_specs("sim_robot"), values)

@@ -24,7 +24,7 @@ REAL_TIME_FACTOR = 4.0
 def test_planner_node_drives_the_sim_node_to_success(make_node, spin_until, tmp_path):
     arguments = PIPELINE.argument_values(use_sim_time="true")
     overrides = {
-        "sim_robot": {"real_time_factor": REAL_TIME_FACTOR, "camera_rate": 0.0},
+        "sim_robot": {"real_time_factor": REAL_TIME_FACTOR, "camera_rate_hz": 0.0},
         "robot_policy": {"goal_noise_m": 0.0},
     }
     commands = [

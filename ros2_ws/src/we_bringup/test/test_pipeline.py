@@ -218,7 +218,7 @@ def test_format_parameter_value_refuses_other_types():
 def test_the_scene_camera_is_large_and_fast_enough_for_the_episode_video():
     assert SCENE_CAMERA["camera_width"] >= 320
     assert SCENE_CAMERA["camera_height"] >= 240
-    assert SCENE_CAMERA["camera_rate"] >= 10.0
+    assert SCENE_CAMERA["camera_rate_hz"] >= 10.0
 
 
 def test_the_model_pipeline_runs_the_simulated_operator_in_place_of_the_hand_tracker():

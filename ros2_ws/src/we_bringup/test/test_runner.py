@@ -435,7 +435,7 @@ def test_the_scene_camera_runs_at_the_video_size_and_rate(tmp_path):
     commands = prepare(RunOptions(out=tmp_path, isolate=False)).commands
     sim = next(c for c in commands if c.label == "sim_robot")
     assert sim.parameters["camera_width"] == 320
-    assert sim.parameters["camera_rate"] == 10.0
+    assert sim.parameters["camera_rate_hz"] == 10.0
 
 
 def _undecodable(tmp_path):

@@ -37,7 +37,7 @@ Set parameters at start (`-p NAME:=VALUE`, `--params-file FILE`), or at run time
 `ros2 param set {DEFAULT_NAMESPACE}/<node> NAME VALUE` unless they are read-only. rclpy refuses a
 value of the wrong type (a double needs a decimal point: `1.0`) or out of range, with the reason,
 and nothing changes; the node's library then checks what a range cannot say (e.g. that
-`control_hz` divides 240) and the node refuses to start, naming the parameter.
+`control_rate_hz` divides 240) and the node refuses to start, naming the parameter.
 """
 
 

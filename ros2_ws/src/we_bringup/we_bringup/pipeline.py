@@ -334,7 +334,7 @@ _SIM_TIME = ArgumentBinding("use_sim_time", "use_sim_time", "bool")
 # sim_robot's scene camera as the episode video needs it (OpenCV's mp4 of we_pipeline: 320x240
 # or more, 10 fps or more); the node's own defaults (160x120 at 5 Hz) stay for other users.
 SCENE_CAMERA: Mapping[str, ParameterValue] = MappingProxyType(
-    {"camera_rate": 10.0, "camera_width": 320, "camera_height": 240}
+    {"camera_rate_hz": 10.0, "camera_width": 320, "camera_height": 240}
 )
 
 NODES: tuple[NodeDescription, ...] = (
