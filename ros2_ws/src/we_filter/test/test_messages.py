@@ -55,6 +55,17 @@ def test_the_inputs_are_the_sessions_inputs_under_the_interface_names():
     }
 
 
+def test_a_twist_stamped_filled_in_place_equals_one_built_anew():
+    build = BUILDERS["rclpy"]
+    kept = build.twist_stamped(StampedTwist(S, "panda_link0", VEC))
+    for stamp, frame, vec in ((3 * S + 7, "tool0", VEC * 2.0), (5 * S, "panda_link0", -VEC)):
+        twist = StampedTwist(stamp, frame, vec)
+        assert build.twist_stamped(twist, out=kept) is kept
+        assert kept == build.twist_stamped(twist)
+    assert (kept.header.stamp.sec, kept.header.stamp.nanosec) == (5, 0)
+    assert kept.twist.angular.z == pytest.approx(0.6)
+
+
 def test_rclpy_builder_makes_rclpy_messages():
     build = BUILDERS["rclpy"]
     session, out = _one_step()

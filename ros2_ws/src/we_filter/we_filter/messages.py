@@ -42,7 +42,7 @@ from we_common.interfaces import (
 from we_common.message_source import MessageSource
 
 from we_filter.errors import WEFilterError
-from we_filter.stamped import StampedScalar, StampedTwist, stamp_to_ns
+from we_filter.stamped import StampedScalar, StampedTwist, ns_to_stamp, stamp_to_ns
 
 if TYPE_CHECKING:  # the session's plain data; messages only read their fields
     from we_filter.session import DiagnosticsReport, FilterDebug
@@ -156,11 +156,23 @@ class MessageBuilder(MessageSource):
             linear=self._vector3(x=vx, y=vy, z=vz), angular=self._vector3(x=wx, y=wy, z=wz)
         )
 
-    def twist_stamped(self, twist: StampedTwist) -> Any:
-        """``geometry_msgs/msg/TwistStamped`` of a :class:`~we_filter.stamped.StampedTwist`."""
-        return self._twist_stamped(
-            header=self.header(twist.stamp_ns, twist.frame_id), twist=self.twist(twist.twist)
-        )
+    def twist_stamped(self, twist: StampedTwist, out: Any | None = None) -> Any:
+        """``geometry_msgs/msg/TwistStamped`` of a :class:`~we_filter.stamped.StampedTwist`.
+
+        ``out``: a TwistStamped of this builder's classes, filled in place and returned instead
+        of a new message. A node can keep one per publisher: rclpy serialises the message in
+        ``publish``, so refilling it afterwards is safe, and it costs about a fifth of building
+        the five nested messages by keywords (profile_we_filter_node.md).
+        """
+        if out is None:
+            return self._twist_stamped(
+                header=self.header(twist.stamp_ns, twist.frame_id), twist=self.twist(twist.twist)
+            )
+        header, lin, ang = out.header, out.twist.linear, out.twist.angular
+        header.stamp.sec, header.stamp.nanosec = ns_to_stamp(twist.stamp_ns)
+        header.frame_id = twist.frame_id
+        lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = (float(x) for x in twist.twist)
+        return out
 
     def float64(self, value: float | StampedScalar) -> Any:
         """``std_msgs/msg/Float64`` (the stamp of a :class:`StampedScalar` has no place in it)."""
