@@ -10,7 +10,7 @@ from .errors import HandTrackerError
 from .mapping import TwistMapping
 from .one_euro import OneEuroFilter
 from .palm import PalmModel, PalmPose
-from .session import SessionConfig
+from .session import TrackerSessionConfig
 from .source import InputConfig
 from .tracker import Clutch, HandObservation, HandTracker, Smoothing
 
@@ -27,7 +27,7 @@ __all__ = [
     "OneEuroFilter",
     "PalmModel",
     "PalmPose",
-    "SessionConfig",
+    "TrackerSessionConfig",
     "Smoothing",
     "TwistMapping",
 ]

@@ -26,7 +26,7 @@ from .detector import DetectorConfig, LandmarkDetector, MediaPipeHandDetector
 from .errors import HandTrackerError
 from .mapping import TwistMapping
 from .palm import PalmModel
-from .session import SessionConfig
+from .session import TrackerSessionConfig
 from .source import InputConfig
 from .tracker import Clutch, HandTracker, Smoothing
 
@@ -79,14 +79,14 @@ _FIELDS = (
            "node stops reading)."),
     _Field(InputConfig, "use_depth", "Subscribe to the aligned depth image too and take the palm "
            "depth from it (image-topic input only)."),
-    _Field(SessionConfig, "robot_frame", "Frame id of `human_twist` (non-empty)."),
-    _Field(SessionConfig, "camera_frame", "Frame id of `hand_pose` for OpenCV sources and images "
-           "with an empty frame id (non-empty)."),
-    _Field(SessionConfig, "publish_image", "Publish the annotated `hand_image`."),
-    _Field(SessionConfig, "depth_scale", "Metres per unit of a 16UC1 depth image (0.001: "
+    _Field(TrackerSessionConfig, "robot_frame", "Frame id of `human_twist` (non-empty)."),
+    _Field(TrackerSessionConfig, "camera_frame", "Frame id of `hand_pose` for OpenCV sources "
+           "and images with an empty frame id (non-empty)."),
+    _Field(TrackerSessionConfig, "publish_image", "Publish the annotated `hand_image`."),
+    _Field(TrackerSessionConfig, "depth_scale", "Metres per unit of a 16UC1 depth image (0.001: "
            "millimetres)."),
-    _Field(SessionConfig, "depth_max_age_s", "A depth image is used for a colour frame only if "
-           "their stamps differ by at most this (s)."),
+    _Field(TrackerSessionConfig, "depth_max_age_s", "A depth image is used for a colour frame "
+           "only if their stamps differ by at most this (s)."),
     _Field(DetectorConfig, "model_complexity", "MediaPipe hand landmark model: 0 lite, 1 full."),
     _Field(DetectorConfig, "min_detection_confidence", "MediaPipe palm detection threshold."),
     _Field(DetectorConfig, "min_tracking_confidence", "MediaPipe tracking threshold (below it "
@@ -144,7 +144,7 @@ class HandTrackerSettings:
     """The node's validated settings, one frozen config per part."""
 
     input: InputConfig
-    session: SessionConfig
+    session: TrackerSessionConfig
     detector: DetectorConfig
     palm: PalmModel
     smoothing: Smoothing
@@ -175,7 +175,7 @@ def settings_from_parameters(values: Mapping[str, Any]) -> HandTrackerSettings:
 
     return HandTrackerSettings(
         input=build(InputConfig),
-        session=build(SessionConfig),
+        session=build(TrackerSessionConfig),
         detector=build(DetectorConfig),
         palm=build(PalmModel),
         smoothing=build(Smoothing),

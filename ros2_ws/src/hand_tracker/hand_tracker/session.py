@@ -24,11 +24,11 @@ from .presence import PresenceGate
 from .ranges import NON_NEGATIVE, POSITIVE, Bounds, check_ranges
 from .tracker import HandObservation, HandTracker
 
-__all__ = ["FrameOutput", "HandTrackerSession", "SessionConfig"]
+__all__ = ["FrameOutput", "HandTrackerSession", "TrackerSessionConfig"]
 
 
 @dataclass(frozen=True)
-class SessionConfig:
+class TrackerSessionConfig:
     """robot_frame: frame id of the twist. camera_frame: frame id of the hand pose when the image
     has none (OpenCV sources). publish_image: produce the annotated image. depth_scale: metres
     per unit of a 16UC1 depth image. depth_max_age_s: a depth image is used for a colour frame
@@ -81,9 +81,9 @@ class FrameOutput:
 class HandTrackerSession:
     """Per-frame logic of the node: conversion, tracking, refusal handling, depth pairing."""
 
-    def __init__(self, tracker: HandTracker, config: SessionConfig | None = None) -> None:
+    def __init__(self, tracker: HandTracker, config: TrackerSessionConfig | None = None) -> None:
         self.tracker = tracker
-        self.config = config if config is not None else SessionConfig()
+        self.config = config if config is not None else TrackerSessionConfig()
         self._depth: tuple[int, npt.NDArray[np.float64]] | None = None
         self._presence = PresenceGate()
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.image import ImageData, bgr_to_image
-from hand_tracker.session import HandTrackerSession, SessionConfig
+from hand_tracker.session import HandTrackerSession, TrackerSessionConfig
 from hand_tracker.tracker import Clutch, HandTracker
 
 NS = 1_000_000_000
@@ -26,7 +26,7 @@ def moving_hand(make_landmarks):
 
 def session_for(hands, **config):
     tracker = HandTracker(Script(hands), clutch=Clutch(engage_frames=2))
-    return HandTrackerSession(tracker, SessionConfig(**config))
+    return HandTrackerSession(tracker, TrackerSessionConfig(**config))
 
 
 def test_moving_hand_gives_a_twist_stamped_with_the_frame_time(moving_hand, blank_frame):
@@ -193,7 +193,7 @@ def test_annotated_image_is_produced_when_enabled(moving_hand, blank_frame):
 )
 def test_bad_session_config_is_refused(kwargs, match):
     with pytest.raises(HandTrackerError, match=match):
-        SessionConfig(**kwargs)
+        TrackerSessionConfig(**kwargs)
 
 
 def test_core_and_session_import_without_rclpy_or_mediapipe():

@@ -15,7 +15,7 @@ from hand_tracker.parameters import (
     HandTrackerSettings,
     settings_from_parameters,
 )
-from hand_tracker.session import SessionConfig
+from hand_tracker.session import TrackerSessionConfig
 from hand_tracker.source import InputConfig
 from hand_tracker.tracker import Clutch, Smoothing
 from we_common.interfaces import BASE_FRAME, HAND_CAMERA_FRAME
@@ -64,7 +64,7 @@ def test_every_default_passes_its_own_check_and_is_the_library_default(spec):
 def test_the_defaults_build_the_library_default_configs():
     assert settings_from_parameters({}) == HandTrackerSettings(
         input=InputConfig(),
-        session=SessionConfig(),
+        session=TrackerSessionConfig(),
         detector=DetectorConfig(),
         palm=PalmModel(),
         smoothing=Smoothing(),
