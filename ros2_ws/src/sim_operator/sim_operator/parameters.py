@@ -1,6 +1,6 @@
 """The ``sim_operator`` node's parameters (ROS-free): a ``we_common.parameters.ParameterSpec`` each.
 
-Defaults come from :class:`sim_operator.session.SessionConfig`, the profile choices from
+Defaults come from :class:`sim_operator.session.OperatorSessionConfig`, the profile choices from
 :data:`sim_operator.profiles.PROFILES`, so the node, the library and the docs cannot drift apart.
 All are read once at start-up (read-only).
 """
@@ -14,7 +14,7 @@ from we_common.parameters import ParameterSpec, check_parameters
 
 from sim_operator.errors import SimOperatorError
 from sim_operator.profiles import PROFILES
-from sim_operator.session import SessionConfig
+from sim_operator.session import OperatorSessionConfig
 
 __all__ = ["PARAMETERS", "RATE_RANGE_HZ", "SEED_RANGE", "settings_from_parameters"]
 
@@ -23,7 +23,7 @@ RATE_RANGE_HZ = (1.0, 240.0)
 SEED_RANGE = (0, 2**31 - 1)
 """Inclusive range of ``seed`` (episode k's operator uses seed + k)."""
 
-_DEFAULTS = SessionConfig()
+_DEFAULTS = OperatorSessionConfig()
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("profile", "string", _DEFAULTS.profile, "The simulated operator's profile "
@@ -41,11 +41,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 """Every parameter of the node, in the order of the docs."""
 
 
-def settings_from_parameters(values: Mapping[str, Any]) -> SessionConfig:
+def settings_from_parameters(values: Mapping[str, Any]) -> OperatorSessionConfig:
     """The session's config from parameter values by name (a missing name takes its default),
     each checked as rclpy would (type, range, choices; unknown names refused), then by the
     config; every refusal is a ``SimOperatorError`` naming the value."""
     v = check_parameters(PARAMETERS, values, SimOperatorError)
-    return SessionConfig(
+    return OperatorSessionConfig(
         profile=v["profile"], seed=v["seed"], adaptive=v["adaptive"], rate_hz=v["rate_hz"]
     )

@@ -61,7 +61,7 @@ __all__ = [
     "STATE_TIMEOUT_S",
     "OperatorOutput",
     "OperatorState",
-    "SessionConfig",
+    "OperatorSessionConfig",
     "OperatorSession",
     "Verdict",
 ]
@@ -78,7 +78,7 @@ _BIN = np.array([BIN_POSITION[0], BIN_POSITION[1], 0.0])
 
 
 @dataclass(frozen=True)
-class SessionConfig:
+class OperatorSessionConfig:
     """The operator session's settings (the node's parameters).
 
     profile: an operator profile's name (:data:`sim_operator.profiles.PROFILES`). seed: the seed
@@ -162,9 +162,13 @@ class _Seen:
 class OperatorSession:
     """The simulated operator between the pipeline's topics (plain data) and its hand's output."""
 
-    def __init__(self, config: SessionConfig, tracker_noise: TrackerNoise | None = None) -> None:
-        if not isinstance(config, SessionConfig):
-            raise SimOperatorError(f"config must be a SessionConfig, got {type(config).__name__}")
+    def __init__(
+        self, config: OperatorSessionConfig, tracker_noise: TrackerNoise | None = None
+    ) -> None:
+        if not isinstance(config, OperatorSessionConfig):
+            raise SimOperatorError(
+                f"config must be a OperatorSessionConfig, got {type(config).__name__}"
+            )
         self.config = config
         self.profile = profile_by_name(config.profile)
         if self.profile.tracker and tracker_noise is None:

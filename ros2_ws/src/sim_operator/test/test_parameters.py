@@ -6,7 +6,7 @@ import pytest
 from sim_operator.errors import SimOperatorError
 from sim_operator.parameters import PARAMETERS, settings_from_parameters
 from sim_operator.profiles import PROFILES
-from sim_operator.session import SessionConfig
+from sim_operator.session import OperatorSessionConfig
 
 
 def test_the_node_has_the_four_parameters_of_the_contract_all_read_only():
@@ -15,17 +15,19 @@ def test_the_node_has_the_four_parameters_of_the_contract_all_read_only():
 
 
 def test_the_defaults_are_the_session_configs_and_the_profile_choices_every_profile():
-    assert settings_from_parameters({}) == SessionConfig()
+    assert settings_from_parameters({}) == OperatorSessionConfig()
     (profile,) = (spec for spec in PARAMETERS if spec.name == "profile")
     assert profile.choices == tuple(PROFILES)
-    assert SessionConfig().rate_hz == 30.0  # the hand tracker's camera rate
+    assert OperatorSessionConfig().rate_hz == 30.0  # the hand tracker's camera rate
 
 
 def test_given_values_reach_the_config():
     config = settings_from_parameters(
         {"profile": "aggressive", "seed": 7, "adaptive": True, "rate_hz": 60.0}
     )
-    assert config == SessionConfig(profile="aggressive", seed=7, adaptive=True, rate_hz=60.0)
+    assert config == OperatorSessionConfig(
+        profile="aggressive", seed=7, adaptive=True, rate_hz=60.0
+    )
 
 
 @pytest.mark.parametrize(

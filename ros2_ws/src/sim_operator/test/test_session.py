@@ -13,8 +13,8 @@ from sim_operator.profiles import PROFILES
 from sim_operator.session import (
     STATE_TIMEOUT_S,
     OperatorSession,
+    OperatorSessionConfig,
     OperatorState,
-    SessionConfig,
 )
 from sim_operator.task import scene_task
 from we_common.scene_layout import BIN_POSITION, GRIPPER_DOWN_XYZW, PICK_POSITION
@@ -42,13 +42,13 @@ def see(session: OperatorSession, now_ns: int, ee=START, opening=0.08, obj=OBJEC
 
 
 def test_before_any_input_it_publishes_only_hand_tracked_false():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     out = session.tick(NS)
     assert (out.tracked, out.send_command, out.state) == (False, False, OperatorState.WAITING)
 
 
 def test_it_steers_once_a_running_episode_is_seen_with_the_models_action():
-    session = OperatorSession(SessionConfig(profile="careful", seed=5))
+    session = OperatorSession(OperatorSessionConfig(profile="careful", seed=5))
     see(session, NS)
     out = session.tick(NS)
     assert (out.tracked, out.send_command, out.state) == (True, True, OperatorState.STEERING)
@@ -68,7 +68,7 @@ def test_it_steers_once_a_running_episode_is_seen_with_the_models_action():
 
 
 def test_the_task_is_the_scene_seen_from_the_objects_first_pose():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS, obj=OBJECT + np.array([0.01, 0.0, 0.0]))
     session.tick(NS)
     task = session.operator.task
@@ -77,7 +77,7 @@ def test_the_task_is_the_scene_seen_from_the_objects_first_pose():
 
 
 def test_the_operator_steers_towards_its_approach_point():
-    session = OperatorSession(SessionConfig(profile="careful"))
+    session = OperatorSession(OperatorSessionConfig(profile="careful"))
     far = np.array(PICK_POSITION) + np.array([0.0, 0.2, 0.10])  # 20 cm left of the approach
     see(session, NS, ee=far)
     v = np.array(session.tick(NS).twist[:3])
@@ -86,13 +86,13 @@ def test_the_operator_steers_towards_its_approach_point():
 
 
 def test_a_status_before_any_running_one_keeps_it_waiting():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS, done=True)
     assert session.tick(NS).state is OperatorState.WAITING
 
 
 def test_the_end_of_the_episode_sends_one_zero_then_only_hand_tracked_false():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS)
     assert session.tick(NS).send_command
     see(session, NS + DT_NS, done=True)
@@ -107,7 +107,7 @@ def test_the_end_of_the_episode_sends_one_zero_then_only_hand_tracked_false():
 
 
 def test_stale_inputs_let_go_with_one_zero_until_they_are_fresh_again():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS)
     session.tick(NS)
     late = NS + int(STATE_TIMEOUT_S * NS) + DT_NS
@@ -121,7 +121,7 @@ def test_stale_inputs_let_go_with_one_zero_until_they_are_fresh_again():
 
 
 def test_reset_waits_for_the_next_running_episode_and_seeds_a_new_operator():
-    session = OperatorSession(SessionConfig(seed=3))
+    session = OperatorSession(OperatorSessionConfig(seed=3))
     see(session, NS)
     session.tick(NS)
     see(session, NS + DT_NS, done=True)
@@ -144,7 +144,7 @@ def test_reset_waits_for_the_next_running_episode_and_seeds_a_new_operator():
 
 
 def test_a_sim_reset_without_an_operator_reset_restarts_the_operator_in_the_new_episode():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS)
     session.tick(NS)
     first = session.operator
@@ -157,7 +157,7 @@ def test_a_sim_reset_without_an_operator_reset_restarts_the_operator_in_the_new_
 
 
 def test_a_tick_at_the_same_time_repeats_the_last_action():
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     see(session, NS)
     a = session.tick(NS)
     b = session.tick(NS)
@@ -178,7 +178,7 @@ def test_a_tick_at_the_same_time_repeats_the_last_action():
     ids=["frame", "nan", "quaternion", "shape", "opening", "json", "no done"],
 )
 def test_a_bad_input_is_refused_with_its_reason_and_changes_nothing(call, reason):
-    session = OperatorSession(SessionConfig())
+    session = OperatorSession(OperatorSessionConfig())
     verdict = call(session)
     assert not verdict.accepted
     assert re.search(reason, verdict.reason)
@@ -196,11 +196,11 @@ def test_a_bad_input_is_refused_with_its_reason_and_changes_nothing(call, reason
 )
 def test_a_bad_setting_is_refused_by_name(kwargs, match):
     with pytest.raises(SimOperatorError, match=match):
-        SessionConfig(**kwargs)
+        OperatorSessionConfig(**kwargs)
 
 
 def test_the_tracker_noise_profile_is_the_models_jitter_through_the_trackers_dead_band():
-    session = OperatorSession(SessionConfig(profile="tracker_noise", seed=2))
+    session = OperatorSession(OperatorSessionConfig(profile="tracker_noise", seed=2))
     twin = SimulatedOperator(PROFILES["tracker_noise"], scene_task(OBJECT, BIN),
                              np.random.default_rng(2), 1.0 / 30.0)  # fmt: skip
     outs, expected = [], []
