@@ -11,7 +11,7 @@ from sim_robot.config import BASE_FRAME, GRIPPER_DOWN_XYZW, CameraConfig, SceneL
 from sim_robot.errors import SimRobotError
 from sim_robot.monitor import TaskStatus
 from sim_robot.observation import Observation
-from sim_robot.session import SessionConfig, SimSession
+from sim_robot.session import SimSession, SimSessionConfig
 from sim_robot.sim import AppliedCommand, PandaSim
 
 __all__ = [
@@ -22,7 +22,7 @@ __all__ = [
     "Observation",
     "PandaSim",
     "SceneLayout",
-    "SessionConfig",
+    "SimSessionConfig",
     "SimConfig",
     "SimRobotError",
     "SimSession",

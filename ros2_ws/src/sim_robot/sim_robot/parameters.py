@@ -2,7 +2,7 @@
 
 Each parameter is a :class:`we_common.parameters.ParameterSpec` whose default is read off the
 library's frozen configurations (``SimConfig``, ``SceneLayout``, ``CameraConfig``,
-``SessionConfig``, :class:`NodeSettings`), so no default is written twice; the node declares them
+``SimSessionConfig``, :class:`NodeSettings`), so no default is written twice; the node declares them
 with ``we_common.parameters.declare_parameters``. :func:`settings_from_parameters` checks the
 values against the specs (types and ranges, as rclpy does) and builds the frozen configurations,
 whose constructors validate them further (e.g. ``control_rate_hz`` must divide the 240 Hz
@@ -22,7 +22,7 @@ from we_common.parameters import ParameterSpec, check_parameters
 
 from sim_robot.config import CAMERA_SIZE_RANGE, CameraConfig, SceneLayout, SimConfig
 from sim_robot.errors import SimRobotError
-from sim_robot.session import MIN_REFUSE_FACTOR, SessionConfig
+from sim_robot.session import MIN_REFUSE_FACTOR, SimSessionConfig
 
 __all__ = ["PARAMETERS", "NodeSettings", "settings_from_parameters"]
 
@@ -36,7 +36,7 @@ class NodeSettings:
     """
 
     sim: SimConfig = field(default_factory=SimConfig)
-    session: SessionConfig = field(default_factory=SessionConfig)
+    session: SimSessionConfig = field(default_factory=SimSessionConfig)
     real_time_factor: float = 1.0
     publish_clock: bool = False
 
@@ -154,5 +154,5 @@ def settings_from_parameters(values: Mapping[str, Any]) -> NodeSettings:
         layout=layout,
         camera=CameraConfig(width=v["camera_width"], height=v["camera_height"]),
     )
-    session = SessionConfig(refuse_factor=v["refuse_factor"], camera_rate=v["camera_rate_hz"])
+    session = SimSessionConfig(refuse_factor=v["refuse_factor"], camera_rate=v["camera_rate_hz"])
     return NodeSettings(sim, session, v["real_time_factor"], v["publish_clock"])

@@ -13,7 +13,7 @@ and :meth:`SimSession.tick` from its timer. A caller without ROS (the closed-loo
 runs the same rules in simulated time, one command per tick::
 
     sim = PandaSim(SimConfig(seed=s, control_hz=30.0, time_limit=90.0))
-    session = SimSession(sim, SessionConfig(camera_rate=0.0))  # frames only when asked
+    session = SimSession(sim, SimSessionConfig(camera_rate=0.0))  # frames only when asked
     obs, status = session.observe(), session.status           # before the first tick
     while not status.done:
         u = ...                                                # (7,) from obs
@@ -48,7 +48,7 @@ from sim_robot.sim import AppliedCommand, PandaSim
 __all__ = [
     "MIN_REFUSE_FACTOR",
     "CommandVerdict",
-    "SessionConfig",
+    "SimSessionConfig",
     "SimSession",
     "SimTick",
     "TickVerdict",
@@ -59,7 +59,7 @@ MIN_REFUSE_FACTOR = 1.0
 
 
 @dataclass(frozen=True)
-class SessionConfig:
+class SimSessionConfig:
     """Node-level settings: accepted twist frames, refusal factor, camera rate (Hz, 0 = off)."""
 
     accepted_frames: tuple[str, ...] = (BASE_FRAME,)
@@ -125,11 +125,11 @@ class SimTick:
 class SimSession:
     """Holds the latest commands and drives a ``PandaSim`` one control tick at a time."""
 
-    def __init__(self, sim: PandaSim, config: SessionConfig | None = None) -> None:
+    def __init__(self, sim: PandaSim, config: SimSessionConfig | None = None) -> None:
         self._sim = sim
-        self._config = config if config is not None else SessionConfig()
-        if not isinstance(self._config, SessionConfig):
-            raise SimRobotError(f"config must be a SessionConfig, got {type(config).__name__}")
+        self._config = config if config is not None else SimSessionConfig()
+        if not isinstance(self._config, SimSessionConfig):
+            raise SimRobotError(f"config must be a SimSessionConfig, got {type(config).__name__}")
         self._episode = 0
         self._offset_ns = 0
         self._start_episode()

@@ -10,14 +10,14 @@ import sys
 import numpy as np
 import pytest
 from sim_robot import BASE_FRAME, GRIPPER_DOWN_XYZW, PandaSim, SimConfig, SimRobotError
-from sim_robot.session import SessionConfig, SimSession
+from sim_robot.session import SimSession, SimSessionConfig
 from we_common.geometry import proportional_twist
 
 
 @pytest.fixture
 def session(sim):
     sim.reset(0)
-    return SimSession(sim, SessionConfig(camera_rate=0.0))
+    return SimSession(sim, SimSessionConfig(camera_rate=0.0))
 
 
 def _run(session, ticks, twist=None, gripper=None):
@@ -99,7 +99,7 @@ def test_silent_twist_source_is_zeroed_while_the_gripper_keeps_talking(session):
 
 def test_camera_images_come_at_the_configured_rate(sim):
     sim.reset(0)
-    session = SimSession(sim, SessionConfig(camera_rate=10.0))
+    session = SimSession(sim, SimSessionConfig(camera_rate=10.0))
     images = [session.tick().image for _ in range(60)]  # 1 s of simulated time
     shots = [image for image in images if image is not None]
     assert len(shots) == 10
@@ -134,11 +134,11 @@ def test_reset_starts_an_episode_without_the_old_commands(session):
 )
 def test_session_config_refuses_bad_values(kwargs, match):
     with pytest.raises(SimRobotError, match=match):
-        SessionConfig(**kwargs)
+        SimSessionConfig(**kwargs)
 
 
 def test_session_refuses_a_config_of_the_wrong_type():
-    with PandaSim(SimConfig()) as instance, pytest.raises(SimRobotError, match="SessionConfig"):
+    with PandaSim(SimConfig()) as instance, pytest.raises(SimRobotError, match="SimSessionConfig"):
         SimSession(instance, {"camera_rate": 1.0})
 
 

@@ -13,8 +13,7 @@ from robot_policy.session import PolicySession, Verdict
 from scipy.spatial.transform import Rotation
 from sim_operator.profiles import PROFILES
 from sim_robot.config import SceneLayout
-from sim_robot.session import SessionConfig as ArmSessionConfig
-from sim_robot.session import SimSession
+from sim_robot.session import SimSession, SimSessionConfig
 from sim_robot.sim import PandaSim
 from we_common.geometry import orientation_error
 from we_evaluation.episode import (
@@ -380,7 +379,7 @@ def _slow_arm(loop: ClosedLoop, max_linear_speed: float) -> None:
     """The loop's arm replaced by the same scene with a lower linear speed limit."""
     config = dataclasses.replace(loop.arm.sim.config, max_linear_speed=max_linear_speed)
     loop.close()
-    loop.arm = SimSession(PandaSim(config), ArmSessionConfig(camera_rate=0.0))
+    loop.arm = SimSession(PandaSim(config), SimSessionConfig(camera_rate=0.0))
 
 
 def test_commands_within_the_arms_limits_are_never_clamped():
@@ -416,7 +415,7 @@ def test_a_command_the_arm_session_refuses_for_its_speed_ends_the_episode_naming
 
 def test_a_command_in_a_frame_the_arm_session_refuses_ends_the_episode_naming_the_step():
     loop = ClosedLoop(_spec("autonomy"))
-    loop.arm = SimSession(loop.arm.sim, ArmSessionConfig(accepted_frames=("world",)))
+    loop.arm = SimSession(loop.arm.sim, SimSessionConfig(accepted_frames=("world",)))
     _refused(loop, r"arm session refused the twist command at t=0\.000 s: twist frame_id "
                    r"'panda_link0' is not one of \['world'\]")  # fmt: skip
 

@@ -62,8 +62,7 @@ from sim_robot.config import SimConfig
 from sim_robot.errors import SimRobotError
 from sim_robot.monitor import TaskStatus
 from sim_robot.observation import Observation
-from sim_robot.session import SessionConfig as ArmSessionConfig
-from sim_robot.session import SimSession, SimTick
+from sim_robot.session import SimSession, SimSessionConfig, SimTick
 from sim_robot.sim import PandaSim
 from we_common.geometry import orientation_error, vector_norm
 from we_common.interfaces import BASE_FRAME
@@ -516,7 +515,7 @@ class ClosedLoop:
             ) from err
         try:
             # Camera frames cost a render each: only a recorded episode asks for them.
-            camera = ArmSessionConfig(camera_rate=IMAGE_RATE if spec.record else 0.0)
+            camera = SimSessionConfig(camera_rate=IMAGE_RATE if spec.record else 0.0)
             self.arm = SimSession(sim, camera)
             try:
                 self.planner_config = PlannerConfig(goal_noise=float(settings.goal_noise))
