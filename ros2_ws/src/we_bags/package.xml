@@ -13,7 +13,8 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- The mcap library (mcap==1.6.0, requirements.txt) writes and reads the mcap files; it has no
        rosdep key (no python3-mcap, no python3-mcap-pip), so it is pinned, not declared. -->
-  <exec_depend>python3-yaml</exec_depend>
+  <!-- replay: rcl reads its ROS arguments (a private rclpy context and node) -->
+  <exec_depend>rclpy</exec_depend>
   <!-- replay: the filter's session, its parameters and message readers -->
   <exec_depend>we_common</exec_depend>
   <exec_depend>we_filter</exec_depend>
@@ -26,6 +27,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

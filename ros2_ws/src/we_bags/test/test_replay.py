@@ -160,13 +160,23 @@ def test_integer_for_a_double_parameter_is_refused_as_the_node_refuses_it(tmp_pa
     make_bag(tmp_path / "in")
     code = main([str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args", "-p", "m_r:=1"])
     assert code == 1
-    assert "'m_r' = 1 has type int, expected double" in capsys.readouterr().err
+    assert capsys.readouterr().err.endswith(
+        "[teleop.we_filter]: refusing to start: Trying to set parameter 'm_r' to '1' of type "
+        "'INTEGER', expecting type 'DOUBLE': m_r\n"
+    )
     assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(
     ("param", "match"),
-    [("mode:=fast", "'mode' = 'fast' is not one of"), ("m_r:=-1.0", "'m_r' = -1.0 is not in")],
+    [
+        ("mode:=fast", "refusing to start: parameter 'mode' = 'fast' is not one of"),
+        (
+            "m_r:=-1.0",
+            "refusing to start: Invalid parameter value (-1.0) for parameter. Reason: "
+            "Parameter m_r out of range Min: 0.001, Max: 1000.0",
+        ),
+    ],
 )
 def test_invalid_parameter_values_are_refused(tmp_path, capsys, param, match):
     make_bag(tmp_path / "in")
@@ -805,3 +815,43 @@ def test_a_bag_with_a_topic_of_an_unknown_type_replays_and_says_it_was_not_decod
     out = capsys.readouterr().out
     assert "not decoded (types unknown here; counted): /arrays [test_msgs/msg/Arrays]" in out
     assert "message counts of 3 topic(s) against metadata.yaml" in out
+
+
+@pytest.mark.parametrize(
+    ("ros_args", "status"),
+    [
+        (["-p", "m_r:=1"], 1),  # a DOUBLE given an integer: rclpy's refusal
+        (["-p", "m_r:=-1.0"], 1),  # out of the descriptor's range
+        (["-p", "mode:=fast"], 1),  # refused by the filter's own check
+        (["-p", "m_r"], 2),  # rcl cannot parse it
+    ],
+    ids=["type", "range", "choice", "unparsable"],
+)
+def test_bad_ros_arguments_end_as_the_node_ends_with_the_same_line_and_status(
+    tmp_path, ros_args, status
+):
+    make_bag(tmp_path / "in")
+    env = dict(os.environ)
+    node = subprocess.run(
+        [sys.executable, "-c", "import sys; from we_filter.we_filter_node import main; "
+         "sys.exit(main())", "--ros-args", "-r", "__ns:=/teleop", *ros_args],
+        capture_output=True, text=True, timeout=60, env=env, check=False,
+    )  # fmt: skip
+    tool = subprocess.run(
+        [sys.executable, "-m", "we_bags.replay", str(tmp_path / "in"), str(tmp_path / "out"),
+         "--ros-args", *ros_args],
+        capture_output=True, text=True, timeout=60, env=env, check=False,
+    )  # fmt: skip
+    assert (node.returncode, tool.returncode) == (status, status)
+
+    def reason(stderr):
+        line = last_line(stderr)
+        marker = "refusing to start: " if status == 1 else "cannot start: "
+        assert marker in line, stderr
+        return line.split(marker, 1)[1].removeprefix("failed to initialize rcl: ")
+
+    assert reason(tool.stderr) == reason(node.stderr)
+    if status == 1:
+        assert last_line(tool.stderr).startswith("[FATAL] [")
+        assert "] [teleop.we_filter]: refusing to start: " in last_line(tool.stderr)
+    assert not (tmp_path / "out").exists()

@@ -14,9 +14,13 @@ message the clock runs on until the pending dead-man stop, so a recording that s
 finishes with the zero command the node would send.
 
 The outputs (``filtered_twist``, ``filtered_gripper``, ``filter_debug``, ``/diagnostics``) are
-written, stamped with the recorded time, into a new rosbag2 mcap bag with Jazzy types. Parameters
-are checked as the node checks them (exact types: ``1.0`` for a double); remapping follows ROS
-rules (``__ns:=``, ``__node:=``, ``[node:]FROM:=TO`` on expanded names).
+written, stamped with the recorded time, into a new rosbag2 mcap bag with Jazzy types. The ROS
+arguments are rcl's: a private rclpy context is initialised with them and a node declares the
+filter's parameters (the one :data:`~we_filter.parameters.PARAMETERS`), so ``-p``, parameter files,
+``__ns:=``, ``__node:=`` and ``[node:]FROM:=TO`` remaps mean exactly what they mean to
+``we_filter_node``, and a refused parameter ends with the node's own line (``[FATAL] ...
+refusing to start: ...``, status 1). ``use_sim_time`` is accepted and ignored: the clock is the
+recorded time.
 
 Before anything is written the input bag is verified (:func:`~we_bags.bag_io.verify_bag`: the
 storage's own CRCs and counts against metadata.yaml; topics of types unknown here are counted and
@@ -37,7 +41,7 @@ ends with one line saying why):
 * 0: the output bag is written;
 * 1: refused: the input bag (missing, corrupt, inconsistent counts, a log time past 2038), a
   parameter, or the output (exists, cannot be created or written, full disk);
-* 2: usage error;
+* 2: usage error (also ROS arguments that rcl cannot parse, as for the node);
 * 3: nothing filtered: a channel with human input made no filter step (every input refused,
   counted by reason), or the bag holds no human input;
 * 128 + N: interrupted by signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
@@ -48,16 +52,21 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
-import re
 import signal
 import sys
+import time
 from collections import Counter, defaultdict
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+import rclpy
+from rclpy.context import Context
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
 from we_common.interfaces import (
     DEFAULT_NAMESPACE,
     DIAGNOSTICS,
@@ -69,10 +78,11 @@ from we_common.interfaces import (
     ROBOT_GRIPPER,
     ROBOT_TWIST,
 )
+from we_common.parameters import declare_parameters
 from we_filter.errors import WEFilterError
 from we_filter.messages import NODE_NAME, OUTPUT_TYPES, input_types, reader
 from we_filter.numeric import NumericStats
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import PARAMETERS, SessionConfig
 from we_filter.session import FilterSession, SessionOutput, status_name
 from we_filter.stamped import NS_PER_S
 
@@ -105,7 +115,6 @@ __all__ = [
 DIAGNOSTICS_PERIOD_NS = NS_PER_S
 
 REQUIRED_INPUTS = (HUMAN_TWIST, ROBOT_TWIST)
-_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 # Accepted and ignored: the replay's clock is always the recorded time.
 _IGNORED_PARAMETERS = ("use_sim_time",)
 EXIT_REFUSED, EXIT_USAGE, EXIT_NOTHING_FILTERED = 1, 2, 3
@@ -128,14 +137,15 @@ _CHANNELS = {
 
 @dataclass
 class ReplayOptions:
-    """The parsed command line: bags, parameter values, remapping rules, node name and namespace."""
+    """The parsed command line: bags, the parameters the arguments set, node name and namespace,
+    and the names the node's topics resolve to (after remapping)."""
 
     input_bag: Path
     output_bag: Path
     parameters: dict[str, Any] = field(default_factory=dict)
-    remaps: list[tuple[str, str, str]] = field(default_factory=list)  # (node or '', from, to)
     namespace: str = DEFAULT_NAMESPACE
     node_name: str = NODE_NAME
+    topics: dict[str, str] = field(default_factory=dict)  # node-relative name -> resolved
 
     def expand(self, name: str) -> str:
         """A node-relative, private (``~/``) or absolute name as a fully qualified name."""
@@ -147,58 +157,92 @@ class ReplayOptions:
         return f"{ns}/{name}"
 
     def resolve(self, name: str) -> str:
-        """The topic name after remapping (first matching rule wins, as in rcl)."""
-        full = self.expand(name)
-        for node, src, dst in self.remaps:
-            if node and node != self.node_name:
-                continue
-            if self.expand(src) == full:
-                return self.expand(dst)
-        return full
+        """The topic name as rcl resolved it from the arguments (remapped), else expanded."""
+        return self.topics.get(name) or self.expand(name)
 
 
-def _parse_value(name: str, text: str) -> Any:
-    # ROS parses -p values as YAML: 1 is an integer, 1.0 a double, true a bool.
+# The names the replay resolves through rcl: the node's inputs (either human twist type), outputs
+# and services.
+_NODE_NAMES = (*input_types(), *OUTPUT_TYPES, "~/reset", "~/pause")
+
+
+class _RosArgumentsError(Exception):
+    """Arguments rcl cannot parse (exit status 2) or parameters the node refuses (1), with the
+    one line the node prints for them."""
+
+    def __init__(self, status: int, line: str) -> None:
+        super().__init__(line)
+        self.status, self.line = status, line
+
+
+def _read_ros_arguments(argv: Sequence[str]) -> ReplayOptions:
+    """The ROS arguments read by rcl, as the node reads them: a private context initialised with
+    ``argv``, a node (``we_filter`` in ``/teleop`` unless remapped) that declares the filter's
+    parameters from :data:`~we_filter.parameters.PARAMETERS` with their descriptors (overrides
+    and parameter files as for every node), and a second one that declares whatever the
+    arguments set (so that an unknown name is refused, not ignored). The bags are filled in by
+    the caller."""
+    context = Context()
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise WEBagsError(f"parameter {name!r}: cannot parse value {text!r}: {err}") from err
-    if value is None:
-        return ""
-    if isinstance(value, str) and _FLOAT.fullmatch(value):
-        return float(value)  # PyYAML reads 1e-3 as a string; rcl reads it as a double
-    return value
-
-
-def _params_file(path: str, node_fqn: str, node_name: str) -> dict[str, Any]:
+        # No log files: the replay logs to stderr alone (and runs where ~/.ros is not writable).
+        rclpy.init(
+            args=["we_filter_replay", "--ros-args", "--disable-external-lib-logs", "--", *argv],
+            context=context,
+            signal_handler_options=SignalHandlerOptions.NO,
+        )
+    except Exception as err:  # rcl's argument parser raises RCLError (not importable as such)
+        raise _RosArgumentsError(EXIT_USAGE, f"we_filter_replay: cannot start: {err}") from err
+    nodes: list[Node] = []
     try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise WEBagsError(f"cannot read parameter file {path!r}: {err}") from err
-    values: dict[str, Any] = {}
-    wanted = {"/**", node_fqn, node_fqn.lstrip("/"), node_name, f"/**/{node_name}"}
-
-    def walk(prefix: str, node: Any) -> None:
-        if not isinstance(node, dict):
-            return
-        for key, sub in node.items():
-            if key == "ros__parameters" and isinstance(sub, dict):
-                if prefix in wanted or f"/{prefix}" in wanted:
-                    values.update(sub)
-            else:
-                walk(f"{prefix}/{key}" if prefix else str(key), sub)
-
-    walk("", doc)
-    return values
+        try:
+            for auto in (True, False):
+                nodes.append(
+                    Node(
+                        NODE_NAME, namespace=DEFAULT_NAMESPACE, context=context,
+                        enable_rosout=False, start_parameter_services=False,
+                        automatically_declare_parameters_from_overrides=auto,
+                    )
+                )  # fmt: skip
+        except Exception as err:  # rcl refuses the node's arguments (RCLInvalidROSArgsError)
+            raise _RosArgumentsError(EXIT_USAGE, f"we_filter_replay: cannot start: {err}") from err
+        given, node = nodes
+        logger = node.get_logger().name
+        rclpy_own = set(node.get_parameters_by_prefix(""))  # use_sim_time and the like
+        set_by_arguments = {
+            name: p.value
+            for name, p in given.get_parameters_by_prefix("").items()
+            if name not in rclpy_own
+        }
+        try:
+            declared = declare_parameters(node, PARAMETERS)
+            parameters = {n: declared.get(n, v) for n, v in set_by_arguments.items()}
+            SessionConfig.from_parameters(parameters)
+        except (
+            InvalidParameterTypeException,
+            InvalidParameterValueException,
+            WEFilterError,
+        ) as err:
+            stamp = f"{time.time():.9f}"
+            line = f"[FATAL] [{stamp}] [{logger}]: refusing to start: {err}"
+            raise _RosArgumentsError(EXIT_REFUSED, line) from err
+        return ReplayOptions(
+            Path(),
+            Path(),
+            parameters=parameters,
+            namespace=node.get_namespace(),
+            node_name=node.get_name(),
+            topics={name: node.resolve_topic_name(name) for name in _NODE_NAMES},
+        )
+    finally:
+        for each in nodes:
+            each.destroy_node()
+        context.try_shutdown()
 
 
 def parse_args(argv: Sequence[str]) -> ReplayOptions:
-    """Parse ``INPUT_BAG OUTPUT_BAG [--ros-args ...]``; usage errors exit with status 2."""
+    """Parse ``INPUT_BAG OUTPUT_BAG [--ros-args ...]``; ROS arguments that rcl cannot parse exit
+    with status 2, parameters the node would refuse with status 1, each with the node's line."""
     argv = list(argv)
-    ros: list[str] = []
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros = argv[:i], argv[i + 1 :]
     parser = argparse.ArgumentParser(
         prog="we_filter_replay",
         description="Replay a rosbag2 bag through the WE-Filter session and record its outputs.",
@@ -206,47 +250,13 @@ def parse_args(argv: Sequence[str]) -> ReplayOptions:
     )
     parser.add_argument("input_bag", type=Path, help="rosbag2 directory (mcap or sqlite3)")
     parser.add_argument("output_bag", type=Path, help="new rosbag2 mcap directory to create")
-    ns = parser.parse_args(argv)
-    opts = ReplayOptions(ns.input_bag, ns.output_bag)
-
-    files: list[str] = []
-    params: list[tuple[str, str]] = []
-    k = 0
-    while k < len(ros):
-        flag = ros[k]
-        if flag == "--":
-            break
-        if flag in ("-p", "--param", "-r", "--remap", "--params-file"):
-            if k + 1 >= len(ros):
-                parser.error(f"{flag} needs an argument")
-            arg = ros[k + 1]
-            k += 2
-            if flag == "--params-file":
-                files.append(arg)
-                continue
-            if ":=" not in arg:
-                parser.error(f"{flag} {arg!r}: expected NAME:=VALUE")
-            lhs, rhs = arg.split(":=", 1)
-            if flag in ("-p", "--param"):
-                params.append((lhs, rhs))
-            elif lhs == "__ns":
-                opts.namespace = rhs if rhs.startswith("/") else f"/{rhs}"
-            elif lhs in ("__node", "__name"):
-                opts.node_name = rhs
-            else:
-                node, _, src = lhs.rpartition(":")
-                opts.remaps.append((node, src, rhs))
-        else:
-            parser.error(f"unsupported ROS argument {flag!r} (supported: -p, -r, --params-file)")
-    # Order as in rcl: parameter files first, then -p overrides.
-    fqn = f"{opts.namespace.rstrip('/')}/{opts.node_name}"
     try:
-        for path in files:
-            opts.parameters.update(_params_file(path, fqn, opts.node_name))
-        for name, text in params:
-            opts.parameters[name] = _parse_value(name, text)
-    except WEFilterError as err:
-        parser.exit(1, f"we_filter_replay: error: {err}\n")
+        opts = _read_ros_arguments(argv)  # first: rcl's refusal of the arguments, as the node's
+    except _RosArgumentsError as err:
+        print(err.line, file=sys.stderr)
+        raise SystemExit(err.status) from None
+    ns = parser.parse_args(remove_ros_args(["we_filter_replay", *argv])[1:])
+    opts.input_bag, opts.output_bag = ns.input_bag, ns.output_bag
     return opts
 
 
@@ -531,7 +541,10 @@ def _solver_summary(stats: NumericStats) -> str:
 def main(args: Sequence[str] | None = None) -> int:
     """Console script entry point; returns the exit status (see the module docstring)."""
     argv = list(sys.argv[1:] if args is None else args)
-    opts = parse_args(argv)
+    try:
+        opts = parse_args(argv)
+    except SystemExit as exc:  # usage (2), rcl's refusal of the arguments (2), a parameter (1)
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     existed = opts.output_bag.exists()
     try:
         with _signals_unwind():
