@@ -137,8 +137,8 @@ class RecorderNode(Node):
             self.get_logger().info(f"recording {sub.topic} [{sub.msgtype}] ({sub.qos.describe()})")
 
     def _on_message(self, topic: str, data: bytes) -> None:
-        # rosbags' mcap reader skips a chunk that starts at log time 0 (sim time before /clock).
-        now = max(self.get_clock().now().nanoseconds, 1)
+        # Log time 0 (sim time before the first /clock) is an ordinary time for the mcap library.
+        now = self.get_clock().now().nanoseconds
         try:
             self._bag.write_raw(topic, now, data)
         except (WEFilterError, OSError) as err:
