@@ -98,19 +98,38 @@ def test_a_status_without_an_episode_number_is_refused_naming_it():
         EpisodeTracker().on_status({"success": True}, 0.0)
 
 
-def test_each_filtered_twist_answers_the_last_human_twist_with_both_grippers():
+def test_each_filtered_twist_answers_the_newest_human_twist_stamped_before_it():
     pairer = StepPairer()
-    assert pairer.on_filtered_twist([0.0] * 6) is None  # nothing to answer: a dead-man zero
+    assert pairer.on_filtered_twist([0.0] * 6, 5) is None  # nothing to answer: a dead-man zero
     pairer.on_human_gripper(0.02)
     pairer.on_filtered_gripper(0.01)
-    pairer.on_human_twist([0.1, 0, 0, 0, 0, 0])
-    pairer.on_human_twist([0.2, 0, 0, 0, 0, 0])  # the first one was never answered
-    u_h, u_con = pairer.on_filtered_twist([0.15, 0, 0, 0, 0, 0])
+    pairer.on_human_twist([0.1, 0, 0, 0, 0, 0], 100)
+    pairer.on_human_twist([0.2, 0, 0, 0, 0, 0], 133)  # the first one is never answered
+    u_h, u_con = pairer.on_filtered_twist([0.15, 0, 0, 0, 0, 0], 135)
     assert u_h.tolist() == [0.2, 0, 0, 0, 0, 0, 0.02]
     assert u_con.tolist() == [0.15, 0, 0, 0, 0, 0, 0.01]
-    assert pairer.on_filtered_twist([0.0] * 6) is None
+    assert pairer.on_filtered_twist([0.0] * 6, 140) is None
     assert pairer.take_unanswered() == 1
     assert pairer.take_unanswered() == 0
+
+
+def test_an_answer_received_after_the_next_human_twist_still_pairs_with_its_own():
+    pairer = StepPairer()
+    pairer.on_human_twist([0.1, 0, 0, 0, 0, 0], 100)
+    pairer.on_human_twist([0.2, 0, 0, 0, 0, 0], 133)  # arrives before the answer to the first
+    first = pairer.on_filtered_twist([0.11, 0, 0, 0, 0, 0], 102)
+    second = pairer.on_filtered_twist([0.21, 0, 0, 0, 0, 0], 135)
+    assert first[0][0] == 0.1
+    assert second[0][0] == 0.2
+    assert pairer.take_unanswered() == 0
+
+
+def test_the_gripper_command_after_a_twist_belongs_to_that_step():
+    pairer = StepPairer()
+    pairer.on_human_twist([0.1, 0, 0, 0, 0, 0], 100)
+    pairer.on_human_gripper(-0.05)
+    u_h, _ = pairer.on_filtered_twist([0.1, 0, 0, 0, 0, 0], 101)
+    assert u_h[6] == -0.05
 
 
 def test_the_progress_line_names_index_outcome_duration_and_both_metrics():

@@ -17,19 +17,21 @@ In ENDED the runner resets the nodes (their ``~/reset`` services); statuses of t
 keep arriving until sim_robot has reset, and change nothing. Steps count only in RUNNING.
 
 A step is one filter step (:class:`StepPairer`): the filter steps once per human twist and
-stamps its output when it received it, so each filtered twist answers the human twist received
-last before it. ``u_H`` is that human twist with the operator's last gripper command, ``u_con``
-the filtered twist with the filter's last gripper command (7-D, the action of the paper and of
-the offline evaluation). A filtered twist with no unanswered human twist before it (a dead-man
-ramp, a zero after a timeout) is no step; a human twist overwritten before an answer arrived is
-counted as ``unanswered``. Eq. 7 and Eq. 8 of an episode come from
-:mod:`we_common.action_metrics`, the functions the offline evaluation scores its episodes with.
+stamps its output when it received it, so each filtered twist answers the newest unanswered
+human twist stamped at or before it. ``u_H`` is that human twist with the operator's gripper
+command of the same step, ``u_con`` the filtered twist with the filter's last gripper command
+(7-D, the action of the paper and of the offline evaluation). A filtered twist with no
+unanswered human twist before it (a dead-man ramp, a zero after a timeout) is no step; a human
+twist passed over by a later answer is counted as ``unanswered``. Eq. 7 and Eq. 8 of an episode
+come from :mod:`we_common.action_metrics`, the functions the offline evaluation scores its
+episodes with.
 """
 
 from __future__ import annotations
 
 import enum
 import math
+from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -51,6 +53,7 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+_MAX_PENDING = 100  # human twists kept for an answer (3 s at 30 Hz)
 
 
 class EpisodeState(enum.Enum):
@@ -128,33 +131,50 @@ def _outcome(status: Mapping[str, Any]) -> str:
 
 
 class StepPairer:
-    """Pairs each filtered twist with the human twist it answers (see the module docstring)."""
+    """Pairs each filtered twist with the human twist it answers (see the module docstring).
+
+    The filter stamps its output with its clock when it steps on a human twist (``output_stamp:
+    now``), and every node shares one clock (the system's, or sim_robot's ``/clock``), so a
+    filtered twist answers the newest unanswered human twist stamped at or before it. Matching
+    by stamp rather than by arrival keeps the pairs right when this subscriber receives the
+    filtered twist of step k after the human twist of step k + 1 (a loaded machine). Human twists
+    older than the one answered were never answered (``unanswered``).
+    """
 
     def __init__(self) -> None:
-        self._human: FloatArray | None = None  # the unanswered human twist (6,)
+        self._pending: deque[tuple[int, FloatArray]] = deque()  # (stamp, u_H (7,)) unanswered
         self._human_gripper = 0.0
         self._filtered_gripper = 0.0
         self.unanswered = 0
 
-    def on_human_twist(self, twist: Sequence[float]) -> None:
-        if self._human is not None:
+    def on_human_twist(self, twist: Sequence[float], stamp_ns: int = 0) -> None:
+        u_h = np.append(np.asarray(twist, dtype=np.float64), self._human_gripper)
+        self._pending.append((int(stamp_ns), u_h))
+        while len(self._pending) > _MAX_PENDING:
+            self._pending.popleft()
             self.unanswered += 1
-        self._human = np.asarray(twist, dtype=np.float64)
 
     def on_human_gripper(self, value: float) -> None:
         self._human_gripper = float(value)
+        if self._pending:  # the gripper command of the latest human step
+            self._pending[-1][1][6] = self._human_gripper
 
     def on_filtered_gripper(self, value: float) -> None:
         self._filtered_gripper = float(value)
 
-    def on_filtered_twist(self, twist: Sequence[float]) -> tuple[FloatArray, FloatArray] | None:
+    def on_filtered_twist(
+        self, twist: Sequence[float], stamp_ns: int = 0
+    ) -> tuple[FloatArray, FloatArray] | None:
         """``(u_H, u_con)`` (7,) of the step this filtered twist ends, or None (no step)."""
-        if self._human is None:
+        answered = None
+        while self._pending and self._pending[0][0] <= stamp_ns:
+            if answered is not None:
+                self.unanswered += 1
+            answered = self._pending.popleft()
+        if answered is None:
             return None
-        u_h = np.append(self._human, self._human_gripper)
         u_con = np.append(np.asarray(twist, dtype=np.float64), self._filtered_gripper)
-        self._human = None
-        return u_h, u_con
+        return answered[1], u_con
 
     def take_unanswered(self) -> int:
         """The unanswered count since the last call."""

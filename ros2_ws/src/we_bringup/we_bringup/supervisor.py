@@ -10,7 +10,8 @@ children's, from their environment), spun by a SingleThreadedExecutor in a daemo
 runner's main thread polls :meth:`EpisodeSupervisor.ended`.
 
 Its subscriptions are best effort (they match reliable and best-effort publishers alike) with a
-deep queue; the filter answers a human twist within a few ms, the supervisor sees both in order.
+deep queue; steps are paired by stamp (:class:`~we_bringup.episodes.StepPairer`), so the order
+in which the supervisor receives a human twist and the filter's answer does not matter.
 """
 
 from __future__ import annotations
@@ -51,6 +52,10 @@ _QUEUE = 200
 def _twist(msg) -> tuple[float, ...]:
     t = msg.twist
     return (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
+
+
+def _stamp_ns(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 class EpisodeSupervisor:
@@ -137,7 +142,7 @@ class EpisodeSupervisor:
 
     def _on_human_twist(self, msg) -> None:
         with self._lock:
-            self._pairer.on_human_twist(_twist(msg))
+            self._pairer.on_human_twist(_twist(msg), _stamp_ns(msg))
 
     def _on_human_gripper(self, msg) -> None:
         with self._lock:
@@ -149,7 +154,7 @@ class EpisodeSupervisor:
 
     def _on_filtered_twist(self, msg) -> None:
         with self._lock:
-            step = self._pairer.on_filtered_twist(_twist(msg))
+            step = self._pairer.on_filtered_twist(_twist(msg), _stamp_ns(msg))
             if step is not None:
                 self.tracker.on_step(*step, self._pairer.take_unanswered())
 
