@@ -15,7 +15,7 @@ SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py ros2_ws/src/$(p)/setup.c
 COLCON   := $(CURDIR)/$(VENV)/bin/colcon
 COLCON_Q := --event-handlers console_cohesion- status- summary+
 
-.PHONY: setup demo pipeline test bench lint format docs clean table1 table1-adaptive table1-whole tracker-table sweep figures tracker-noise
+.PHONY: setup demo pipeline test bench lint format docs clean table1 table1-adaptive table1-whole tracker-table sweep figures tracker-noise results operator-sweep solvers
 
 setup: $(STAMP)
 
@@ -88,9 +88,40 @@ test: lint
 
 # The evaluation's figures of docs/evaluation.md, one command each (times on 2 cores in
 # docs/evaluation.md). Outputs in out/<target>.
-TABLE1_MODES := we we_numeric mda ocip_robot mig passthrough autonomy
+# RESULTS: where the figure targets write (out/; `make results` writes the committed results/).
+RESULTS        ?= out
+TABLE1_MODES   := we we_numeric mda mda_per_dof mda_scaled ocip_robot mig passthrough autonomy
+TABLE1_EPISODES ?= 90
+TABLE1_SEEDS   ?= 0 1 2
+OPSWEEP_EPISODES ?= 30
+OPSWEEP_MODES  ?= we we_numeric passthrough
+OPSWEEP_PARAMS ?= --operator-param overspeed_rate=0.3,3 --operator-param overspeed_factor=2.5,5
+EVAL_FLAGS     ?=
 table1: setup
-	$(VENV)/bin/we_eval --modes $(TABLE1_MODES) --episodes 90 --seed 0 --out out/table1 --no-bags
+	$(VENV)/bin/we_eval --modes $(TABLE1_MODES) --episodes $(TABLE1_EPISODES) \
+		--seeds $(TABLE1_SEEDS) --out $(RESULTS)/table1 --no-bags $(EVAL_FLAGS)
+# WE, we_numeric and pass-through, pair by pair, with the aggressive operator's over-fast bursts
+# made frequent and large (the scenario where aggression can knock the object over).
+operator-sweep: setup
+	$(VENV)/bin/we_sweep --modes $(OPSWEEP_MODES) --profiles aggressive $(OPSWEEP_PARAMS) \
+		--episodes $(OPSWEEP_EPISODES) --seed 0 --out $(RESULTS)/operator-sweep --no-plots
+# we_numeric's solvers (SLSQP, trust-constr) and epsilon (0, 1e-6, 1e-3); trust-constr is slow.
+SOLVER_MODES    ?= we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3 we_numeric_tc \
+	we_numeric_tc_eps1e-6 we_numeric_tc_eps1e-3
+SOLVER_EPISODES ?= 30
+solvers: setup
+	$(VENV)/bin/we_eval --modes $(SOLVER_MODES) --episodes $(SOLVER_EPISODES) --seed 0 \
+		--out $(RESULTS)/solvers --no-bags $(EVAL_FLAGS)
+# The committed runs of results/ (their sizes: what fitted on the loaded 2-core machine of issue
+# 20; the full sizes are the defaults above), then `make docs`.
+results: setup
+	$(MAKE) table1 RESULTS=results TABLE1_EPISODES=3 TABLE1_SEEDS="0 1" \
+		EVAL_FLAGS="--no-plots --no-episode-list"
+	$(MAKE) operator-sweep RESULTS=results OPSWEEP_EPISODES=16 \
+		OPSWEEP_PARAMS="--operator-param overspeed_rate=3 --operator-param overspeed_factor=2.5,5"
+	$(MAKE) solvers RESULTS=results SOLVER_EPISODES=3 EVAL_FLAGS="--no-plots --no-episode-list" \
+		SOLVER_MODES="we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3"
+	$(MAKE) docs
 table1-adaptive: setup
 	$(VENV)/bin/we_eval --modes we mda ocip_robot passthrough --episodes 30 --seed 0 \
 		--adaptive --out out/table1-adaptive --no-bags
@@ -114,9 +145,11 @@ bench: setup
 	@for f in bench/bench_*.py; do $(PY) $$f || exit 1; done
 
 # The generated parts of docs/: every node's parameter table (docs/parameters.md), from the
-# packages' PARAMETERS (tests/test_node_parameters.py fails when it is stale).
+# packages' PARAMETERS (tests/test_node_parameters.py fails when it is stale); docs/evaluation.md
+# and the README's results table from results/ and docs/templates/ (tests/test_results_docs.py).
 docs: setup
 	$(PY) -m we_bringup.parameter_docs docs/parameters.md
+	$(PY) -m we_evaluation.results_docs
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log out
