@@ -569,8 +569,8 @@ def _cell(row: dict[str, object], name: str, digits: int) -> str:
     if diff is None:
         return ""
     low, high, p = (row[f"vs_passthrough_{name}_{k}"] for k in ("low", "high", "p"))
-    shown_p = "n/a" if p is None else f"{p:.3f}" if p >= 0.001 else "<0.001"
-    return f"{diff:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}] p={shown_p}"
+    shown_p = "=n/a" if p is None else f"={p:.3f}" if p >= 0.001 else "<0.001"
+    return f"{diff:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}] p{shown_p}"
 
 
 def sweep_table(config: SweepConfig, rows: Sequence[dict[str, object]]) -> str:
