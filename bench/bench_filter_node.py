@@ -69,7 +69,7 @@ from we_bringup.pipeline import PIPELINE  # noqa: E402
 from we_bringup.runner import node_command  # noqa: E402
 from we_common.geometry import clamp_norm  # noqa: E402
 from we_filter.factory import make_filter  # noqa: E402
-from we_filter.parameters import SessionConfig  # noqa: E402
+from we_filter.parameters import FilterSessionConfig  # noqa: E402
 from we_filter.session import FilterSession  # noqa: E402
 from we_filter.stamped import StampedTwist  # noqa: E402
 from we_filter.we_filter_node import WEFilterNode  # noqa: E402
@@ -106,7 +106,7 @@ def summary(name: str, latencies_s: list[float], total_s: float) -> dict[str, ob
 def bench_session() -> dict[str, object]:
     hs, rs = inputs(STEPS + WARMUP)
     wide = {"max_linear": 10.0, "max_angular": 20.0, "max_linear_accel": 0.0}
-    session = FilterSession(SessionConfig(**wide, max_angular_accel=0.0))
+    session = FilterSession(FilterSessionConfig(**wide, max_angular_accel=0.0))
     t = 1_000_000_000_000
     lat = []
     start = time.perf_counter()

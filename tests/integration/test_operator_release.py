@@ -14,7 +14,7 @@ on towards the filter's last output ("catch-up") on every tick.
 from __future__ import annotations
 
 import numpy as np
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import WATCHDOG_PERIOD_NS, FilterSession
 from we_filter.stamped import StampedTwist
 
@@ -24,7 +24,7 @@ SPEED = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def test_a_single_zero_twist_from_a_1khz_operator_stops_the_arm_within_the_stop_ramp():
-    config = SessionConfig()
+    config = FilterSessionConfig()
     session = FilterSession(config)
     t = 1_000_000 * MS
     for _ in range(300):  # 0.3 s of a 1 kHz joystick at 0.3 m/s, the planner agreeing

@@ -76,10 +76,12 @@ def stale_planner_bound_s(filter_params: Mapping[str, Any], human_period_s: floa
 
 
 def _filter_config(filter_params: Mapping[str, Any]):
-    from we_filter.parameters import PARAMETERS, SessionConfig
+    from we_filter.parameters import PARAMETERS, FilterSessionConfig
 
     known = {spec.name for spec in PARAMETERS}
-    return SessionConfig.from_parameters({k: v for k, v in filter_params.items() if k in known})
+    return FilterSessionConfig.from_parameters(
+        {k: v for k, v in filter_params.items() if k in known}
+    )
 
 
 @dataclass(frozen=True)

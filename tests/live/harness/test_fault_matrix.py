@@ -8,13 +8,13 @@ from __future__ import annotations
 import json
 
 import pytest
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 
 from . import fault_matrix
 from .fault_matrix import CASES, CaseResult, main, stop_bound_s
 from .safety_audit import KINDS, AuditLimits
 
-LIMITS = AuditLimits.from_parameters(SessionConfig().as_parameters())
+LIMITS = AuditLimits.from_parameters(FilterSessionConfig().as_parameters())
 
 
 def result(**changes) -> CaseResult:

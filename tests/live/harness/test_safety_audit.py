@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from we_bringup.errors import BringupError
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import WATCHDOG_PERIOD_NS, FilterSession
 from we_filter.stamped import StampedTwist
 
@@ -33,7 +33,7 @@ from .safety_audit import (
     time_to_stop,
 )
 
-CONFIG = SessionConfig()
+CONFIG = FilterSessionConfig()
 LIMITS = AuditLimits.from_parameters(CONFIG.as_parameters())
 FRAME = "panda_link0"
 MS = 1_000_000
@@ -72,7 +72,7 @@ def simulate(
     human_until_ns: int | None = None,
     robot_period: int = ROBOT_PERIOD,
     stall: tuple[int, int] | None = None,
-    config: SessionConfig = CONFIG,
+    config: FilterSessionConfig = CONFIG,
 ) -> Streams:
     """Run a FilterSession as the node would: robot twists every ``robot_period``, human twists
     every 33 ms (until ``human_until_ns``), the watchdog every 10 ms, on a wall clock from T0;

@@ -34,7 +34,7 @@ from we_bags.bag_io import (
 from we_bags.errors import WEBagsError
 from we_bags.mcap_storage import McapStorageWriter
 from we_filter.messages import scalar_from_float64, twist_from_msg, twist_from_twist_stamped
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import FilterSession
 from we_filter.stamped import StampedTwist, stamp_to_ns
 
@@ -72,7 +72,7 @@ def test_plain_twist_and_float64_convert_with_the_callers_stamp():
 
 
 def _one_step_session():
-    s = FilterSession(SessionConfig(mode="mda"))
+    s = FilterSession(FilterSessionConfig(mode="mda"))
     s.on_robot_twist(StampedTwist(S, "panda_link0", TWIST_VEC), S)
     return s, s.on_human_twist(StampedTwist(S + 1, "panda_link0", TWIST_VEC * 0.5), S + 1)
 

@@ -9,7 +9,7 @@ import numpy as np
 from we_bags.bag_io import TYPESTORE, debug_msg, diagnostics_msg, float64_msg, twist_msg
 from we_bags.bag_io import twist_stamped_msg as stamped
 from we_filter.messages import FLOAT64, TWIST, TWIST_STAMPED, reader
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import FilterSession
 from we_filter.stamped import StampedScalar, StampedTwist
 
@@ -34,7 +34,7 @@ def test_a_bag_message_without_header_takes_the_receive_time():
 
 
 def test_debug_and_diagnostics_for_a_bag_carry_the_sessions_fields():
-    session = FilterSession(SessionConfig(mode="mda"))
+    session = FilterSession(FilterSessionConfig(mode="mda"))
     session.on_robot_twist(StampedTwist(S, "panda_link0", VEC), S)
     out = session.on_human_twist(StampedTwist(S + 1, "panda_link0", VEC * 0.5), S + 1)
     debug = debug_msg(out.debug)

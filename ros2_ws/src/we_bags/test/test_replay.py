@@ -41,7 +41,7 @@ from we_bags.replay import main, parse_args, replay
 from we_filter.factory import make_filter
 from we_filter.limiter import RateLimits
 from we_filter.messages import twist_from_twist_stamped
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import WATCHDOG_PERIOD_S
 from we_filter.stamped import StampedTwist, stamp_to_ns
 
@@ -366,7 +366,7 @@ def test_float64_gripper_topics_are_filtered(tmp_path):
 def test_replay_accepts_a_parameter_file_setting_every_parameter(tmp_path):
     # As a launch file's: every parameter at its default (we_bringup tests its packaged one).
     config = tmp_path / "we_filter.yaml"
-    doc = {"/**/we_filter": {"ros__parameters": SessionConfig().as_parameters()}}
+    doc = {"/**/we_filter": {"ros__parameters": FilterSessionConfig().as_parameters()}}
     config.write_text(yaml.safe_dump(doc))
     make_bag(tmp_path / "in")
     opts = parse_args(

@@ -82,7 +82,7 @@ from we_common.parameters import declare_parameters
 from we_filter.errors import WEFilterError
 from we_filter.messages import NODE_NAME, OUTPUT_TYPES, input_types, reader
 from we_filter.numeric import NumericStats
-from we_filter.parameters import PARAMETERS, SessionConfig
+from we_filter.parameters import PARAMETERS, FilterSessionConfig
 from we_filter.session import FilterSession, SessionOutput, status_name
 from we_filter.stamped import NS_PER_S
 
@@ -216,7 +216,7 @@ def _read_ros_arguments(argv: Sequence[str]) -> ReplayOptions:
         try:
             declared = declare_parameters(node, PARAMETERS)
             parameters = {n: declared.get(n, v) for n, v in set_by_arguments.items()}
-            SessionConfig.from_parameters(parameters)
+            FilterSessionConfig.from_parameters(parameters)
         except (
             InvalidParameterTypeException,
             InvalidParameterValueException,
@@ -260,9 +260,9 @@ def parse_args(argv: Sequence[str]) -> ReplayOptions:
     return opts
 
 
-def _config(parameters: Mapping[str, Any]) -> SessionConfig:
+def _config(parameters: Mapping[str, Any]) -> FilterSessionConfig:
     values = {k: v for k, v in parameters.items() if k not in _IGNORED_PARAMETERS}
-    return SessionConfig.from_parameters(values)
+    return FilterSessionConfig.from_parameters(values)
 
 
 @dataclass

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from we_filter.parameters import PARAMETERS, SessionConfig
+from we_filter.parameters import PARAMETERS, FilterSessionConfig
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 PROFILES = ("generic", "panda")
@@ -70,7 +70,7 @@ def test_every_limit_is_a_double(profile):
 
 @pytest.mark.parametrize("profile", PROFILES)
 def test_the_profile_passes_the_filters_checks(profile):
-    config = SessionConfig.from_parameters(_limits(profile))  # WEFilterError names a refusal
+    config = FilterSessionConfig.from_parameters(_limits(profile))  # WEFilterError names a refusal
     for name, value in _limits(profile).items():
         assert getattr(config, name) == value, name
 

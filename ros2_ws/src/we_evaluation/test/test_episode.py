@@ -34,7 +34,7 @@ from we_evaluation.metrics import (
     zero_fallback_slack,
 )
 from we_filter.limiter import MAX_STEP_S
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import FilterSession
 
 SHORT = EpisodeSettings(time_limit=4.0)
@@ -299,7 +299,7 @@ def test_every_profile_steers_the_arm_towards_the_object(profile):
 def test_table_i_runs_the_filter_without_the_output_limiter_unless_asked():
     off = filter_session_config("we", EpisodeSettings())
     on = filter_session_config("we", EpisodeSettings(output_limiter=True))
-    node = SessionConfig()
+    node = FilterSessionConfig()
     assert (off.max_linear_accel, off.max_angular_accel) == (0.0, 0.0)
     assert (on.max_linear_accel, on.max_angular_accel) == (
         node.max_linear_accel,
@@ -324,7 +324,7 @@ def test_output_limiter_bounds_every_tick_to_tick_change_of_the_twist():
         spec, settings=EpisodeSettings(time_limit=20.0, output_limiter=True)
     )
     off, on = run_episode(spec), run_episode(limited)
-    node = SessionConfig()
+    node = FilterSessionConfig()
     lin, ang = node.max_linear_accel * MAX_STEP_S, node.max_angular_accel * MAX_STEP_S
     assert off.max_linear_step > lin
     assert on.max_linear_step <= lin * (1 + 1e-9)
@@ -334,7 +334,7 @@ def test_output_limiter_bounds_every_tick_to_tick_change_of_the_twist():
 def test_whole_action_runs_with_the_output_limiter_too():
     settings = EpisodeSettings(time_limit=4.0, whole_action=True, output_limiter=True)
     result = run_episode(_spec("mda", index=1, profile="aggressive", settings=settings))
-    node = SessionConfig()
+    node = FilterSessionConfig()
     assert result.max_linear_step <= node.max_linear_accel * MAX_STEP_S * (1 + 1e-9)
     assert result.max_angular_step <= node.max_angular_accel * MAX_STEP_S * (1 + 1e-9)
 
@@ -356,7 +356,7 @@ def test_the_filter_sessions_velocity_limits_bound_the_command(whole_action):
     settings = EpisodeSettings(time_limit=4.0, whole_action=whole_action)
     tr = run_episode(_spec("passthrough", profile="aggressive", settings=settings,
                            record=True)).trace  # fmt: skip
-    node = SessionConfig()
+    node = FilterSessionConfig()
     human_linear = np.linalg.norm(tr.u_h[:, :3], axis=1)
     human_angular = np.linalg.norm(tr.u_h[:, 3:6], axis=1)
     assert human_linear.max() > node.max_linear

@@ -70,7 +70,7 @@ from we_filter.diagnostics import NUMERIC_KEYS, numeric_counts
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES, mode_parameters
 from we_filter.numeric import NumericStats
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import DiagnosticsReport, FilterDebug, FilterSession
 from we_filter.stamped import StampedAction
 
@@ -460,7 +460,7 @@ def mode_filter_parameters(mode: str) -> tuple[str, ...]:
     return tuple(name for name in FILTER_PARAMETERS if name in taken)
 
 
-def filter_session_config(mode: str, settings: EpisodeSettings) -> SessionConfig:
+def filter_session_config(mode: str, settings: EpisodeSettings) -> FilterSessionConfig:
     """The filter session of an episode: the node's defaults overridden by the settings' filter
     parameters that ``mode`` takes (:func:`mode_filter_parameters`; the others are left out), the
     base frame, and the output limiter off (Table I, the paper's filter) unless
@@ -473,7 +473,7 @@ def filter_session_config(mode: str, settings: EpisodeSettings) -> SessionConfig
     taken = mode_filter_parameters(mode)
     params = {k: v for k, v in settings.filter_overrides.items() if k in taken}
     try:
-        return SessionConfig(mode=mode, frame_id=BASE_FRAME, **limits, **params)
+        return FilterSessionConfig(mode=mode, frame_id=BASE_FRAME, **limits, **params)
     except WEFilterError as err:
         given = ", ".join(f"{k}={v!r}" for k, v in params.items())
         if settings.tolerance_per_second is not None and "tolerance" in params:

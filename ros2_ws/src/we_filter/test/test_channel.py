@@ -17,14 +17,14 @@ from we_filter.channel import (
 )
 from we_filter.factory import make_filter
 from we_filter.limiter import MAX_STEP_S
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.stamped import StampedScalar
 
 T0 = 100_000_000_000
-CONFIG = SessionConfig(max_linear=0.5, max_angular=1.0, max_gripper=0.05)
+CONFIG = FilterSessionConfig(max_linear=0.5, max_angular=1.0, max_gripper=0.05)
 
 
-def channel(name: str, config: SessionConfig = CONFIG) -> Channel:
+def channel(name: str, config: FilterSessionConfig = CONFIG) -> Channel:
     parts = {"twist": (TWIST,), "gripper": (GRIPPER,), "action": (TWIST, GRIPPER)}[name]
     dof = sum(p.dof for p in parts)
     return Channel(name, parts, make_filter("passthrough", dof=dof), config)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from we_filter.errors import WEFilterError
 from we_filter.factory import UNIT_SCALE, make_filter, unit_weights
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 
 
 def test_mda_per_dof_zeroes_only_the_dofs_that_disagree():
@@ -33,7 +33,7 @@ def test_mda_scaled_compares_fractions_of_the_speed_limits():
 
 
 def test_unit_scale_is_the_sessions_default_limits():
-    c = SessionConfig()
+    c = FilterSessionConfig()
     limits = (c.max_linear,) * 3 + (c.max_angular,) * 3 + (c.max_gripper,)
     assert limits == UNIT_SCALE
     assert unit_weights(6) == pytest.approx((4.0, 4.0, 4.0, 1.0, 1.0, 1.0))

@@ -20,7 +20,7 @@ from we_filter.messages import (
     input_types,
     reader,
 )
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import INPUTS, FilterSession
 from we_filter.stamped import StampedScalar, StampedTwist
 
@@ -32,7 +32,7 @@ BUILDERS = {
 
 
 def _one_step():
-    session = FilterSession(SessionConfig(mode="mda"))
+    session = FilterSession(FilterSessionConfig(mode="mda"))
     session.on_robot_twist(StampedTwist(S, "panda_link0", VEC), S)
     out = session.on_human_twist(StampedTwist(S + 1, "panda_link0", VEC * 0.5), S + 1)
     return session, out

@@ -13,7 +13,7 @@ import pytest
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
 from we_filter.output_state import FINAL_ZEROS, RAMPS, TRANSITIONS, Event, OutputState, State
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import WATCHDOG_PERIOD_S, FilterSession
 from we_filter.stamped import StampedTwist
 
@@ -53,7 +53,7 @@ class Scenario:
 
     def __init__(self) -> None:
         params = {"mode": "passthrough", "robot_timeout_s": 5.0, "max_output_gap_s": 1.0}
-        self.s = FilterSession(SessionConfig.from_parameters(params))
+        self.s = FilterSession(FilterSessionConfig.from_parameters(params))
         self.s.on_robot_twist(tw(T0, R), T0)
         self.t = T0
         self.last_h: int | None = None

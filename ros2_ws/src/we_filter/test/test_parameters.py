@@ -8,15 +8,15 @@ from dataclasses import fields
 import pytest
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES
-from we_filter.parameters import NODE_MODES, PARAMETERS, SessionConfig, check_parameter
+from we_filter.parameters import NODE_MODES, PARAMETERS, FilterSessionConfig, check_parameter
 
 
 def test_session_config_has_one_field_per_parameter_in_order():
-    assert [f.name for f in fields(SessionConfig)] == [s.name for s in PARAMETERS]
+    assert [f.name for f in fields(FilterSessionConfig)] == [s.name for s in PARAMETERS]
 
 
 def test_session_config_defaults_are_the_specification_defaults():
-    assert SessionConfig().as_parameters() == {s.name: s.default for s in PARAMETERS}
+    assert FilterSessionConfig().as_parameters() == {s.name: s.default for s in PARAMETERS}
 
 
 def test_every_default_passes_its_own_check():
@@ -49,7 +49,7 @@ def test_range_endpoints_pass_with_rclpys_relative_tolerance():
 
 
 def test_with_changes_refuses_a_read_only_parameter_and_keeps_the_original():
-    config = SessionConfig()
+    config = FilterSessionConfig()
     with pytest.raises(WEFilterError, match="read-only"):
         config.with_changes({"human_input_stamped": False})
     assert config.human_input_stamped is True
@@ -63,9 +63,9 @@ def test_check_parameter_refuses_an_unknown_name_listing_the_known_ones():
 
 def test_from_parameters_refuses_an_unknown_name_and_a_bad_value_as_we_filter_errors():
     with pytest.raises(WEFilterError, match="unknown parameter.*'m_x'"):
-        SessionConfig.from_parameters({"m_x": 0.5})
+        FilterSessionConfig.from_parameters({"m_x": 0.5})
     with pytest.raises(WEFilterError, match="'m_r' = 0 has type int"):
-        SessionConfig.from_parameters({"m_r": 0})
+        FilterSessionConfig.from_parameters({"m_r": 0})
 
 
 def test_node_modes_are_the_mode_choices_and_filters_of_the_factory():

@@ -15,7 +15,7 @@ from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
 from we_filter.limiter import MAX_STEP_S, vector_norm
 from we_filter.output_state import State
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import (
     DEBUG_ROWS,
     TWIST_LABELS,
@@ -48,7 +48,7 @@ FAST = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 1.0])  # the default max_linear and ma
 
 def session(**params) -> FilterSession:
     return FilterSession(
-        SessionConfig.from_parameters({"frame_id": FRAME, **LIMITER_OFF, **params})
+        FilterSessionConfig.from_parameters({"frame_id": FRAME, **LIMITER_OFF, **params})
     )
 
 
@@ -85,7 +85,9 @@ def test_each_human_twist_is_one_core_filter_step_with_the_latest_robot_twist(mo
 
 
 def test_mig_runs_in_code_with_the_task_cost_gradient_forwarded():
-    s = FilterSession(SessionConfig(mode="mig", max_linear=10.0, max_angular=20.0, **LIMITER_OFF))
+    s = FilterSession(
+        FilterSessionConfig(mode="mig", max_linear=10.0, max_angular=20.0, **LIMITER_OFF)
+    )
     s.on_robot_twist(tw(T0, R), T0)
     grad = -H  # a cost that the human's action decreases
     out = s.on_human_twist(tw(T0 + MS), T0 + MS, grad=grad)
@@ -96,7 +98,7 @@ def test_mig_runs_in_code_with_the_task_cost_gradient_forwarded():
 
 def test_mig_is_not_a_node_parameter_value():
     with pytest.raises(WEFilterError, match="'mode' = 'mig' is not one of"):
-        SessionConfig().with_changes({"mode": "mig"})
+        FilterSessionConfig().with_changes({"mode": "mig"})
 
 
 def test_we_mode_passes_masses_bound_and_tolerance_to_the_core_filter():
@@ -368,7 +370,7 @@ def test_empty_frame_parameter_takes_the_first_frame_seen():
 
 
 def test_default_frame_id_filters_an_arm_in_any_frame():
-    s = FilterSession(SessionConfig(mode="passthrough"))  # a UR or Kinova arm: base_link
+    s = FilterSession(FilterSessionConfig(mode="passthrough"))  # a UR or Kinova arm: base_link
     s.on_robot_twist(tw(T0, R, frame="base_link"), T0)
     out = s.on_human_twist(tw(T0 + MS, H, frame="base_link"), T0 + MS)
     assert out.twist.frame_id == "base_link"
@@ -463,7 +465,7 @@ def test_non_finite_gripper_is_dropped():
 )
 def test_invalid_configuration_is_refused_with_the_value_named(name, value, match):
     with pytest.raises(WEFilterError, match=match):
-        SessionConfig.from_parameters({name: value})
+        FilterSessionConfig.from_parameters({name: value})
 
 
 def test_refused_reconfiguration_changes_nothing():
@@ -786,7 +788,7 @@ def test_any_input_sequence_never_raises_and_publishes_only_finite_commands_with
 
 def defaults(**params) -> FilterSession:
     """A session with the node's defaults (limiter on, frame_id empty) and a fresh robot twist."""
-    s = FilterSession(SessionConfig.from_parameters(params))
+    s = FilterSession(FilterSessionConfig.from_parameters(params))
     s.on_robot_twist(tw(T0, R), T0)
     return s
 
@@ -826,7 +828,7 @@ def up_to_speed(s: FilterSession, start_ns: int = T0) -> list[tuple[int, np.ndar
 
 
 def test_defaults_turn_the_limiter_on_and_take_the_first_frame_seen():
-    cfg = SessionConfig()
+    cfg = FilterSessionConfig()
     assert (cfg.max_linear_accel, cfg.max_angular_accel, cfg.frame_id) == (A_LIN, A_ANG, "")
     assert cfg.stop_ramp_bound_s == pytest.approx(0.1)  # 0.5 m/s at 5 m/s², 1 rad/s at 10
 
@@ -1118,10 +1120,10 @@ def test_lowering_a_speed_limit_wins_over_the_rate_limit():
 
 def test_a_speed_limit_whose_stop_would_take_too_long_is_refused():
     with pytest.raises(WEFilterError, match=r"max_linear_accel to at least 13.33"):
-        SessionConfig(max_linear=2.0)
-    assert SessionConfig(max_linear=2.0, max_linear_accel=0.0).max_linear == 2.0
+        FilterSessionConfig(max_linear=2.0)
+    assert FilterSessionConfig(max_linear=2.0, max_linear_accel=0.0).max_linear == 2.0
     with pytest.raises(WEFilterError, match="max_angular_accel"):
-        SessionConfig().with_changes({"max_angular_accel": 1.0})
+        FilterSessionConfig().with_changes({"max_angular_accel": 1.0})
 
 
 @settings(max_examples=80, deadline=None)
@@ -1176,7 +1178,7 @@ _input = st.tuples(
 def test_no_non_zero_command_outlives_the_human_or_the_robot_deadline(
     inputs, a_lin, a_ang, human_ms, robot_ms, phase
 ):
-    s = FilterSession(SessionConfig.from_parameters({
+    s = FilterSession(FilterSessionConfig.from_parameters({
         "mode": "passthrough", "human_timeout_s": human_ms / 1e3, "robot_timeout_s": robot_ms / 1e3,
         "max_linear_accel": a_lin, "max_angular_accel": a_ang}))  # fmt: skip
     events, t = [], T0
@@ -1229,7 +1231,7 @@ def test_extreme_inputs_give_bounded_commands_finite_debug_and_no_warnings(
 ):
     limits = {"max_linear": 1e-16, "max_angular": 1e-16} if tiny else {}
     params = {"mode": mode, **limits, **({} if limiter else LIMITER_OFF)}
-    s = FilterSession(SessionConfig.from_parameters(params))
+    s = FilterSession(FilterSessionConfig.from_parameters(params))
     cfg, t = s.config, T0
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from we_common.geometry import vector_norm
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES, make_filter
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.session import ACTION_LABELS, DEBUG_ROWS, WATCHDOG_PERIOD_S, FilterSession
 from we_filter.stamped import StampedAction, StampedScalar, StampedTwist
 
@@ -31,8 +31,8 @@ def act(t_ns: int, vec, frame: str = FRAME) -> StampedAction:
     return StampedAction(t_ns, frame, np.asarray(vec, dtype=float))
 
 
-def config(**params) -> SessionConfig:
-    return SessionConfig(**{"frame_id": FRAME, **params})
+def config(**params) -> FilterSessionConfig:
+    return FilterSessionConfig(**{"frame_id": FRAME, **params})
 
 
 def separate(s: FilterSession, human: StampedAction, robot: StampedAction, now, grad=None):

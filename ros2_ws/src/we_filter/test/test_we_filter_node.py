@@ -397,10 +397,10 @@ def test_diagnostics_are_published_every_second(rig):
 
 def test_default_limiter_ramps_a_deadman_stop_to_zero_by_the_deadline_then_holds(rig):
     from we_filter.limiter import MAX_STEP_S
-    from we_filter.parameters import SessionConfig
+    from we_filter.parameters import FilterSessionConfig
     from we_filter.session import WATCHDOG_PERIOD_S
 
-    cfg = SessionConfig()
+    cfg = FilterSessionConfig()
     a_lin, a_ang = cfg.max_linear_accel, cfg.max_angular_accel
     fast = [cfg.max_linear, 0.0, 0.0, 0.0, 0.0, cfg.max_angular]  # the largest allowed speeds
     r = rig(mode="passthrough", robot_timeout_s=5.0, max_output_gap_s=1.0)

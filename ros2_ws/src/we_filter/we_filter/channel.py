@@ -30,7 +30,7 @@ from we_common.geometry import clamp_norm
 from we_filter.limiter import LimitedCommand, TwistRateLimiter
 from we_filter.output import FilterDebug, LogEvent, SessionOutput, SolverFlags
 from we_filter.output_state import OutputState
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.stamped import TWIST_DOF, StampedScalar, StampedTwist
 
 __all__ = [
@@ -66,7 +66,7 @@ class Part:
     def __repr__(self) -> str:
         return f"<part {self.name}: {','.join(self.labels)}>"
 
-    def clamp(self, vec: FloatArray, config: SessionConfig) -> tuple[FloatArray, bool]:
+    def clamp(self, vec: FloatArray, config: FilterSessionConfig) -> tuple[FloatArray, bool]:
         """``vec`` within the part's velocity limits (``config``), and whether that changed it."""
         raise NotImplementedError
 
@@ -80,7 +80,7 @@ class _Twist(Part):
     labels = TWIST_LABELS
     rate_limited = True
 
-    def clamp(self, vec: FloatArray, config: SessionConfig) -> tuple[FloatArray, bool]:
+    def clamp(self, vec: FloatArray, config: FilterSessionConfig) -> tuple[FloatArray, bool]:
         """``‖v‖ <= max_linear`` (m/s) and ``‖ω‖ <= max_angular`` (rad/s), each scaled down
         with its direction kept."""
         lin, ang = vec[:3], vec[3:]
@@ -96,7 +96,7 @@ class _Gripper(Part):
     labels = GRIPPER_LABELS
     rate_limited = False
 
-    def clamp(self, vec: FloatArray, config: SessionConfig) -> tuple[FloatArray, bool]:
+    def clamp(self, vec: FloatArray, config: FilterSessionConfig) -> tuple[FloatArray, bool]:
         """``|g| <= max_gripper`` (m/s)."""
         clamped = clamp_norm(vec, config.max_gripper)
         return clamped, clamped is not vec
@@ -118,7 +118,7 @@ class Channel:
     """
 
     def __init__(
-        self, name: str, parts: tuple[Part, ...], filt: Any, config: SessionConfig
+        self, name: str, parts: tuple[Part, ...], filt: Any, config: FilterSessionConfig
     ) -> None:
         self.name = name
         self.parts = parts
@@ -152,7 +152,7 @@ class Channel:
         """Whether ``part`` is one of the channel's parts."""
         return part in self.parts
 
-    def configure(self, config: SessionConfig) -> None:
+    def configure(self, config: FilterSessionConfig) -> None:
         """Apply the limits and window length of ``config`` (the state is kept)."""
         if config.diagnostics_window != self.window.maxlen:
             self.window = deque(self.window, maxlen=config.diagnostics_window)
@@ -176,7 +176,7 @@ class Channel:
         """The zero command, shape ``(dof,)``."""
         return np.zeros(self.dof)
 
-    def clamp(self, u_con: FloatArray, config: SessionConfig) -> tuple[FloatArray, bool]:
+    def clamp(self, u_con: FloatArray, config: FilterSessionConfig) -> tuple[FloatArray, bool]:
         """The filter's output within every part's velocity limits, and whether that changed it."""
         pieces = [part.clamp(u_con[span], config) for part, span in self._spans]
         return np.concatenate([vec for vec, _ in pieces]), any(c for _, c in pieces)
@@ -210,7 +210,7 @@ class Channel:
         assert self._limited is not None
         return self.limiter.command if command is None else command[self._limited]
 
-    def limit(self, target: FloatArray, now_ns: int, config: SessionConfig) -> LimitedCommand:
+    def limit(self, target: FloatArray, now_ns: int, config: FilterSessionConfig) -> LimitedCommand:
         """``target`` (already clamped) rate limited from the last command sent; the velocity
         limits win (the last command may exceed lowered limits). Nothing is recorded: the caller
         records the command if it sends it. Without a limiter the target itself."""

@@ -66,8 +66,8 @@ rest, not the first step of a stop after a silence, not a step after a forward c
 MAX_STOP_RAMP_S = 0.15
 """Longest stop ramp (s) a configuration may imply: ``max_linear / max_linear_accel`` and
 ``max_angular / max_angular_accel`` must both stay within it (checked by
-``we_filter.parameters.SessionConfig``), so that a stop from the largest allowed speed ends well
-within a human's reaction time (about 0.2 s) after it begins."""
+``we_filter.parameters.FilterSessionConfig``), so that a stop from the largest allowed speed ends
+well within a human's reaction time (about 0.2 s) after it begins."""
 
 # Nudging a result back inside its bound takes one or two steps of one unit in the last place; a
 # fixed ceiling keeps every call bounded (falling back to the always-admissible answer).

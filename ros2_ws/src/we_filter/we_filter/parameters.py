@@ -5,8 +5,8 @@ ParameterSpec` (name, ROS type, default, range or choices, meaning). The node de
 :func:`we_common.parameters.declare_parameters`; the replay tool checks its ``-p NAME:=VALUE``
 arguments with :func:`check_parameter`, which applies the same type and range rules as rclpy
 Jazzy (a DOUBLE refuses an int, range endpoints pass with relative tolerance 1e-6) and raises
-:class:`~we_filter.errors.WEFilterError`. :class:`SessionConfig` is the frozen result. Beyond each
-value's own range it refuses a pair of speed and acceleration limits whose stop ramp
+:class:`~we_filter.errors.WEFilterError`. :class:`FilterSessionConfig` is the frozen result.
+Beyond each value's own range it refuses a pair of speed and acceleration limits whose stop ramp
 (``max_linear / max_linear_accel``, likewise angular) would exceed
 :data:`~we_filter.limiter.MAX_STOP_RAMP_S`; the session's constructor validates it further by
 building the filters (``we_filter.factory.make_filter``).
@@ -31,13 +31,13 @@ __all__ = [
     "OUTPUT_STAMPS",
     "PARAMETERS",
     "SESSION_MODES",
-    "SessionConfig",
+    "FilterSessionConfig",
     "check_parameter",
 ]
 
 NODE_MODES = ("we", "mda", "ocip_robot", "passthrough", "we_numeric")
-# SessionConfig(...) built in code also takes "mig", which needs the task-cost gradient per step
-# (FilterSession.on_human_twist(..., grad=...)); the node and the replay have no source for it.
+# FilterSessionConfig(...) built in code also takes "mig", which needs the task-cost gradient per
+# step (FilterSession.on_human_twist(..., grad=...)); the node and the replay have no source for it.
 SESSION_MODES = MODES
 OUTPUT_STAMPS = ("now", "human")
 
@@ -205,7 +205,7 @@ def check_parameter(name: str, value: Any) -> Any:
 
 
 @dataclass(frozen=True, slots=True)
-class SessionConfig:
+class FilterSessionConfig:
     """The node's parameter values, checked against :data:`PARAMETERS` on construction.
 
     Also refused (:class:`WEFilterError`): a rate limit under which the stop from the largest
@@ -254,11 +254,11 @@ class SessionConfig:
                 )
 
     @classmethod
-    def from_parameters(cls, values: Mapping[str, Any]) -> SessionConfig:
+    def from_parameters(cls, values: Mapping[str, Any]) -> FilterSessionConfig:
         """Defaults overridden by ``values`` (parameter name to value); every value is checked."""
         return cls(**common.check_parameters(PARAMETERS, values, WEFilterError))
 
-    def with_changes(self, changes: Mapping[str, Any]) -> SessionConfig:
+    def with_changes(self, changes: Mapping[str, Any]) -> FilterSessionConfig:
         """A copy with ``changes`` applied, checked; ``read_only`` parameters refuse a change."""
         for name, value in changes.items():
             check_parameter(name, value)

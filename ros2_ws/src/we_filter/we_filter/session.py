@@ -109,7 +109,7 @@ from we_filter.numeric import NumericStats, NumericWEFilter
 from we_filter.output import DEBUG_ROWS, NOTHING, FilterDebug, LogEvent, SessionOutput, SolverFlags
 from we_filter.output import merge as _merge
 from we_filter.output_state import State
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.stamped import ACTION_DOF, NS_PER_S, StampedAction, StampedScalar, StampedTwist
 from we_filter.stops import WATCHDOG_PERIOD_NS, WATCHDOG_PERIOD_S
 
@@ -150,7 +150,7 @@ class FilterSession:
     bad input (an ``on_*`` method of the other arrangement raises :class:`WEFilterError`).
     """
 
-    def __init__(self, config: SessionConfig, *, whole_action: bool = False) -> None:
+    def __init__(self, config: FilterSessionConfig, *, whole_action: bool = False) -> None:
         layout = _WHOLE if whole_action else _SPLIT
         filters = _make_filters(config, layout)
         self._whole_action = bool(whole_action)
@@ -172,7 +172,7 @@ class FilterSession:
     # ------------------------------------------------------------------ configuration
 
     @property
-    def config(self) -> SessionConfig:
+    def config(self) -> FilterSessionConfig:
         """The configuration in force."""
         return self._ctx.config
 
@@ -214,7 +214,7 @@ class FilterSession:
         """The last ``hand_tracked`` value (None: never told)."""
         return self._present
 
-    def reconfigure(self, config: SessionConfig) -> None:
+    def reconfigure(self, config: FilterSessionConfig) -> None:
         """Apply ``config``, or raise :class:`WEFilterError` and change nothing.
 
         A change of ``mode``, ``m_r``, ``m_h``, ``e_bound`` or ``tolerance`` rebuilds the filters,
@@ -460,7 +460,7 @@ def _checked_action_inputs(
     return grad
 
 
-def _make_filters(config: SessionConfig, layout: tuple[tuple[str, Any], ...]) -> list[Any]:
+def _make_filters(config: FilterSessionConfig, layout: tuple[tuple[str, Any], ...]) -> list[Any]:
     """One filter per channel of ``layout`` (its DOF: the sum of its parts'); only the parameters
     the mode takes are passed."""
     candidates = {

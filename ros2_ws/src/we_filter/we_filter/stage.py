@@ -27,7 +27,7 @@ from we_filter.numeric import NumericResult
 from we_filter.output import NOTHING, FilterDebug, LogEvent, SessionOutput, SolverFlags, Throttle
 from we_filter.output import merge as _merge
 from we_filter.output_state import RAMPS, TRANSITIONS, Event, State
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.stamped import NS_PER_S
 from we_filter.stops import WATCHDOG_PERIOD_NS, Timeouts
 
@@ -55,7 +55,7 @@ class Context:
     """What every channel's stage shares: the configuration in force and its timeouts, the
     session's counters, the log throttle and the Eq. 8 window."""
 
-    config: SessionConfig
+    config: FilterSessionConfig
     counters: dict[str, int] = field(default_factory=lambda: dict.fromkeys(COUNTERS, 0))
     throttle: Throttle = field(default_factory=Throttle)
     action_window: ActionWindow | None = None
@@ -65,7 +65,7 @@ class Context:
     def __post_init__(self) -> None:
         self.configure(self.config)
 
-    def configure(self, config: SessionConfig) -> None:
+    def configure(self, config: FilterSessionConfig) -> None:
         """Take ``config`` (its timeouts and output gap)."""
         self.config = config
         self.timeouts = Timeouts.of(config)

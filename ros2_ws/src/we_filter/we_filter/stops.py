@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from we_filter.channel import Channel
-from we_filter.parameters import SessionConfig
+from we_filter.parameters import FilterSessionConfig
 from we_filter.stamped import NS_PER_S
 
 __all__ = [
@@ -66,7 +66,7 @@ class Timeouts:
     robot_ns: int
 
     @classmethod
-    def of(cls, config: SessionConfig) -> Timeouts:
+    def of(cls, config: FilterSessionConfig) -> Timeouts:
         """The timeouts of ``config``, rounded to nanoseconds."""
         return cls(
             round(config.human_timeout_s * NS_PER_S), round(config.robot_timeout_s * NS_PER_S)

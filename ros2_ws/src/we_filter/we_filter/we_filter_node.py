@@ -49,7 +49,7 @@ from we_common.parameters import declare_parameters
 
 from we_filter.errors import WEFilterError
 from we_filter.messages import NODE_NAME, OUTPUT_TYPES, MessageBuilder, input_types, reader
-from we_filter.parameters import PARAMETERS, SessionConfig
+from we_filter.parameters import PARAMETERS, FilterSessionConfig
 from we_filter.session import WATCHDOG_PERIOD_S, FilterSession, SessionOutput, status_name
 from we_filter.stamped import TWIST_DOF, StampedTwist
 
@@ -78,7 +78,7 @@ class WEFilterNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         try:
-            config = SessionConfig.from_parameters(declare_parameters(self, PARAMETERS))
+            config = FilterSessionConfig.from_parameters(declare_parameters(self, PARAMETERS))
             self._session = FilterSession(config)
         except Exception:
             self.destroy_node()  # a refused start must not leave a half-built node in the graph
