@@ -15,7 +15,7 @@ SETUPS := $(foreach p,$(PKGS),ros2_ws/src/$(p)/setup.py ros2_ws/src/$(p)/setup.c
 COLCON   := $(CURDIR)/$(VENV)/bin/colcon
 COLCON_Q := --event-handlers console_cohesion- status- summary+
 
-.PHONY: setup demo pipeline test bench lint format docs clean table1 table1-adaptive table1-whole tracker-table sweep figures tracker-noise results operator-sweep solvers
+.PHONY: setup demo pipeline test bench lint format docs clean table1 table1-adaptive table1-whole tracker-table sweep figures tracker-noise results operator-sweep operator-noise solvers
 
 setup: $(STAMP)
 
@@ -105,6 +105,12 @@ table1: setup
 operator-sweep: setup
 	$(VENV)/bin/we_sweep --modes $(OPSWEEP_MODES) --profiles aggressive $(OPSWEEP_PARAMS) \
 		--episodes $(OPSWEEP_EPISODES) --seed 0 --out $(RESULTS)/operator-sweep --no-plots
+# The hand's tremor and the reaction delay of the aggressive operator, we against pass-through.
+NOISE_EPISODES ?= 30
+operator-noise: setup
+	$(VENV)/bin/we_sweep --modes we passthrough --profiles aggressive \
+		--operator-param tremor=0.008,0.03 --operator-param reaction_delay=0.25,0.6 \
+		--episodes $(NOISE_EPISODES) --seed 0 --out $(RESULTS)/operator-noise --no-plots
 # we_numeric's solvers (SLSQP, trust-constr) and epsilon (0, 1e-6, 1e-3); trust-constr is slow.
 SOLVER_MODES    ?= we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3 we_numeric_tc \
 	we_numeric_tc_eps1e-6 we_numeric_tc_eps1e-3
@@ -119,6 +125,7 @@ results: setup
 		EVAL_FLAGS="--no-plots --no-episode-list"
 	$(MAKE) operator-sweep RESULTS=results OPSWEEP_EPISODES=16 \
 		OPSWEEP_PARAMS="--operator-param overspeed_rate=3 --operator-param overspeed_factor=2.5,5"
+	$(MAKE) operator-noise RESULTS=results NOISE_EPISODES=6
 	$(MAKE) solvers RESULTS=results SOLVER_EPISODES=3 EVAL_FLAGS="--no-plots --no-episode-list" \
 		SOLVER_MODES="we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3"
 	$(MAKE) docs
