@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 PROFILE = "careful"  # sim_operator's default profile
-TIME_LIMIT_S = 60.0  # sim_robot's time_limit (we_bringup's config/sim_robot.yaml)
+TIME_LIMIT_S = 60.0  # sim_robot's time_limit_s (we_bringup's config/sim_robot.yaml)
 
 
 def emit(**fields: object) -> None:
