@@ -48,7 +48,7 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from we_filter.core import DEFAULT_TOLERANCE, WEFilter
+from we_filter.core import DEFAULT_E_BOUND, DEFAULT_M_H, DEFAULT_M_R, DEFAULT_TOLERANCE, WEFilter
 from we_filter.errors import WEFilterError
 
 from we_evaluation.errors import EvaluationError
@@ -178,9 +178,9 @@ def fig2_states(
     c0: float = -0.3,
     gaps: Sequence[float] = (0.3, 0.1, 0.0),
     tolerances: Sequence[float] = (DEFAULT_TOLERANCE, 0.0),
-    e_bound: float = 1.0,
-    m_r: float = 0.5,
-    m_h: float = 0.5,
+    e_bound: float = DEFAULT_E_BOUND,
+    m_r: float = DEFAULT_M_R,
+    m_h: float = DEFAULT_M_H,
 ) -> tuple[Fig2State, ...]:
     """Step a 1-DOF :class:`WEFilter` into each state ``c0 - h0 = gap``, then filter ``(h, r)``.
 
@@ -294,7 +294,10 @@ def _pair(e_c: npt.ArrayLike, accepted: npt.ArrayLike) -> tuple[FloatArray, Bool
 
 
 def bound_active(
-    e_c: npt.ArrayLike, accepted: npt.ArrayLike, e_bound: float = 1.0, atol: float = BOUND_ATOL
+    e_c: npt.ArrayLike,
+    accepted: npt.ArrayLike,
+    e_bound: float = DEFAULT_E_BOUND,
+    atol: float = BOUND_ATOL,
 ) -> BoolArray:
     """``(steps, dof)`` mask of replaced components that sit on the bound, ``|e_c| = e_b``.
 
@@ -307,7 +310,10 @@ def bound_active(
 
 
 def restitution_regimes(
-    e_c: npt.ArrayLike, accepted: npt.ArrayLike, e_bound: float = 1.0, atol: float = BOUND_ATOL
+    e_c: npt.ArrayLike,
+    accepted: npt.ArrayLike,
+    e_bound: float = DEFAULT_E_BOUND,
+    atol: float = BOUND_ATOL,
 ) -> npt.NDArray[np.int8]:
     """``(steps, dof)`` codes, indices into :data:`REGIMES`, of each filter step.
 
@@ -337,7 +343,7 @@ def ec_active_view(
     labels: Sequence[str] | None = None,
     dt: float = 1.0 / 30.0,
     *,
-    e_bound: float = 1.0,
+    e_bound: float = DEFAULT_E_BOUND,
     atol: float = BOUND_ATOL,
     e_clip: float = 2.0,
     title: str | None = None,

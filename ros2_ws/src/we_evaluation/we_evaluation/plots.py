@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from we_filter.core import DEFAULT_E_BOUND
 
 from we_evaluation.errors import EvaluationError
 
@@ -133,7 +134,7 @@ def plot_effort_restitution(
     effort: ArrayLike,
     e_c: ArrayLike,
     *,
-    e_bound: float = 1.0,
+    e_bound: float = DEFAULT_E_BOUND,
     labels: Sequence[str] | None = None,
     title: str | None = None,
     e_clip: float = 5.0,

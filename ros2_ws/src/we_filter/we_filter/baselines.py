@@ -21,7 +21,13 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from we_filter.core import DEFAULT_TOLERANCE, FilterResult, _StatefulFilter
+from we_filter.core import (
+    DEFAULT_M_H,
+    DEFAULT_M_R,
+    DEFAULT_TOLERANCE,
+    FilterResult,
+    _StatefulFilter,
+)
 from we_filter.errors import WEFilterError
 
 __all__ = ["POST_REJECTIONS", "SCOPES", "MIGFilter", "OCIPFilter", "PassThrough"]
@@ -48,8 +54,8 @@ class _DirectionFilter(_StatefulFilter):
         dof: int = 7,
         post_rejection: str = "zero",
         scope: str = "vector",
-        m_r: float = 0.5,
-        m_h: float = 0.5,
+        m_r: float = DEFAULT_M_R,
+        m_h: float = DEFAULT_M_H,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
         weights: ArrayLike | None = None,
     ) -> None:
@@ -151,8 +157,8 @@ class PassThrough(_StatefulFilter):
     def __init__(
         self,
         dof: int = 7,
-        m_r: float = 0.5,
-        m_h: float = 0.5,
+        m_r: float = DEFAULT_M_R,
+        m_h: float = DEFAULT_M_H,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
     ) -> None:
         super().__init__(dof, m_r=m_r, m_h=m_h, tolerance=tolerance)

@@ -103,6 +103,9 @@ except ImportError:
     from numpy.core.umath import clip as _clip
 
 __all__ = [
+    "DEFAULT_E_BOUND",
+    "DEFAULT_M_H",
+    "DEFAULT_M_R",
     "DEFAULT_TOLERANCE",
     "FilterResult",
     "WEFilter",
@@ -112,6 +115,15 @@ __all__ = [
 
 DEFAULT_TOLERANCE: float = 0.01
 """Default tolerance (m/s, rad/s); see the module docstring for the justification."""
+
+DEFAULT_M_R: float = 0.5
+"""Default robot mass m_R of the impact model (kg), of every filter, the node and the figures."""
+
+DEFAULT_M_H: float = 0.5
+"""Default human (operator) mass m_H of the impact model (effort only)."""
+
+DEFAULT_E_BOUND: float = 1.0
+"""Default bound e_b on the coefficient of restitution e_R of an admissible human action."""
 
 ArrayLike = npt.ArrayLike
 FloatArray = npt.NDArray[np.float64]
@@ -415,9 +427,9 @@ class WEFilter(_StatefulFilter):
     def __init__(
         self,
         dof: int = 7,
-        m_r: float = 0.5,
-        m_h: float = 0.5,
-        e_bound: float = 1.0,
+        m_r: float = DEFAULT_M_R,
+        m_h: float = DEFAULT_M_H,
+        e_bound: float = DEFAULT_E_BOUND,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
         bounds: tuple[float | ArrayLike, float | ArrayLike] | None = None,
     ) -> None:

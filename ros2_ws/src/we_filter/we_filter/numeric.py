@@ -65,6 +65,9 @@ import numpy as np
 import numpy.typing as npt
 
 from we_filter.core import (
+    DEFAULT_E_BOUND,
+    DEFAULT_M_H,
+    DEFAULT_M_R,
     DEFAULT_TOLERANCE,
     FilterResult,
     _finite_scalar,
@@ -203,9 +206,9 @@ class NumericWEFilter(_StatefulFilter):
     def __init__(
         self,
         dof: int = 7,
-        m_r: float = 0.5,
-        m_h: float = 0.5,
-        e_bound: float = 1.0,
+        m_r: float = DEFAULT_M_R,
+        m_h: float = DEFAULT_M_H,
+        e_bound: float = DEFAULT_E_BOUND,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,
         epsilon: float | ArrayLike = 0.0,
         method: str = "SLSQP",

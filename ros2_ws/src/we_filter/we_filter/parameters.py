@@ -21,7 +21,7 @@ from typing import Any
 from we_common import parameters as common
 from we_common.parameters import RANGE_REL_TOL, ParameterSpec
 
-from we_filter.core import DEFAULT_TOLERANCE
+from we_filter.core import DEFAULT_E_BOUND, DEFAULT_M_H, DEFAULT_M_R, DEFAULT_TOLERANCE
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES
 from we_filter.limiter import MAX_STOP_RAMP_S, RateLimits
@@ -52,18 +52,20 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "state.",
         choices=NODE_MODES,
     ),
-    ParameterSpec("m_r", "double", 0.5, "Robot mass m_R of the impact model (kg).", (1e-3, 1e3)),
+    ParameterSpec(
+        "m_r", "double", DEFAULT_M_R, "Robot mass m_R of the impact model (kg).", (1e-3, 1e3)
+    ),
     ParameterSpec(
         "m_h",
         "double",
-        0.5,
+        DEFAULT_M_H,
         "Human (operator) mass m_H of the impact model (effort only).",
         (0.0, 1e3),
     ),
     ParameterSpec(
         "e_bound",
         "double",
-        1.0,
+        DEFAULT_E_BOUND,
         "Bound on the coefficient of restitution e_R for an admissible human action.",
         (0.0, 1e3),
     ),
