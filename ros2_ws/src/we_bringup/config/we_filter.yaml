@@ -15,18 +15,22 @@
     tolerance: 0.01
     # A robot twist (or gripper) input this old (s) is stale: the output is zero by then (the twist's ramp at the max_*_accel rates begins early enough to end there). (in [0.01, 10.0])
     robot_timeout_s: 0.2
-    # Dead-man: when a human input is this old (s) the arm has stopped (a ramp at the max_*_accel rates that ends there, one zero with them off) and the node holds. (in [0.01, 10.0])
+    # Dead-man: when a human input is this old (s) the arm has stopped (a ramp at the max_*_accel rates that ends there, one zero with them off) and the node holds. At most 1 s. (in [0.01, 1.0])
     human_timeout_s: 0.2
-    # Limit on the norm of the output linear velocity (m/s); direction is preserved. (in [0.0, 10.0])
+    # Limit on the norm of the output linear velocity (m/s); direction is preserved. At most 3 m/s (libfranka: FR3 3.0, Panda 2.0 m/s). (in [0.0, 3.0])
     max_linear: 0.5
-    # Limit on the norm of the output angular velocity (rad/s); direction is preserved. (in [0.0, 20.0])
+    # Limit on the norm of the output angular velocity (rad/s); direction is preserved. At most 2 pi rad/s (one turn per second; libfranka 2.5 rad/s). (in [0.0, 6.283185307179586])
     max_angular: 1.0
     # Limit on the magnitude of the output gripper opening velocity (m/s). (in [0.0, 1.0])
     max_gripper: 0.1
-    # Limit on the rate of change of the output linear velocity (m/s^2): per step, the norm of the change is at most this times the time since the previous command (direction of the change kept); every stop ramps down at this rate. 0: off. (in [0.0, 50.0])
+    # Limit on the rate of change of the output linear velocity (m/s^2): per step, the norm of the change is at most this times the time since the previous command (direction of the change kept); every stop ramps down at this rate. 0: off. At most twice libfranka's Panda 13 m/s^2. (in [0.0, 26.0])
     max_linear_accel: 5.0
-    # Limit on the rate of change of the output angular velocity (rad/s^2), as max_linear_accel. 0: off. (in [0.0, 100.0])
+    # Limit on the rate of change of the output angular velocity (rad/s^2), as max_linear_accel. 0: off. At most twice libfranka's Panda 25 rad/s^2. (in [0.0, 50.0])
     max_angular_accel: 10.0
+    # Jerk limit of the output linear velocity (m/s^3); 0: off. Checked, not yet applied by the limiter. (in [0.0, 13000.0])
+    max_linear_jerk: 0.0
+    # Jerk limit of the output angular velocity (rad/s^3); 0: off. Checked, not yet applied. (in [0.0, 25000.0])
+    max_angular_jerk: 0.0
     # Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: take the first frame seen.
     frame_id: ""
     # Stamp of the filtered twist: now (node clock at publication, as MoveIt Servo needs) or human (the human input's stamp). (one of now, human)

@@ -8,6 +8,9 @@ it, and checks that the channel took exactly the row's transition (recorded from
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from we_filter.errors import WEFilterError
@@ -212,3 +215,14 @@ def test_a_ramps_zero_arms_the_final_zeros():
     machine.fire(Event.ZERO, T0 + 10 * MS)
     assert (machine.state, machine.zeros_left) == (State.RESTING, FINAL_ZEROS - 1)
     assert machine.stop_deadline is None
+
+
+def test_the_diagram_in_docs_shows_every_transition_that_changes_the_state():
+    doc = Path(__file__).resolve().parents[4] / "docs" / "we_filter_states.md"
+    if not doc.exists():
+        pytest.skip("docs/ is not in this workspace (a package-only checkout)")
+    drawn = set()
+    for a, b, events in re.findall(r"^    (\w+) --> (\w+): (.+)$", doc.read_text(), re.M):
+        drawn |= {(a, e.strip(), b) for e in events.split(" / ")}
+    table = {(s.name, e.name, t.name) for (s, e), t in TRANSITIONS.items() if s is not t}
+    assert drawn == table

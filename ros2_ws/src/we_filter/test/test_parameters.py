@@ -32,7 +32,7 @@ def test_every_default_passes_its_own_check():
         ("diagnostics_window", 1.0, "type float, expected integer"),
         ("human_input_stamped", "true", "type str, expected bool"),
         ("m_r", math.nan, "not finite"),
-        ("max_linear", 10.5, r"not in \[0.0, 10.0\]"),
+        ("max_linear", 10.5, r"not in \[0.0, 3.0\]: no arm we drive moves its tool faster"),
         ("diagnostics_window", 0, r"not in \[1, 100000\]"),
         ("mode", "MDA", "not one of we, mda, ocip_robot, passthrough"),
     ],
@@ -43,9 +43,9 @@ def test_check_parameter_refuses_with_the_value_named(name, value, match):
 
 
 def test_range_endpoints_pass_with_rclpys_relative_tolerance():
-    assert check_parameter("max_linear", 10.0 * (1 + 1e-7)) > 10.0
+    assert check_parameter("max_linear", 3.0 * (1 + 1e-7)) > 3.0
     with pytest.raises(WEFilterError):
-        check_parameter("max_linear", 10.0 * (1 + 1e-5))
+        check_parameter("max_linear", 3.0 * (1 + 1e-5))
 
 
 def test_with_changes_refuses_a_read_only_parameter_and_keeps_the_original():
@@ -72,3 +72,28 @@ def test_node_modes_are_the_mode_choices_and_filters_of_the_factory():
     (mode,) = (spec for spec in PARAMETERS if spec.name == "mode")
     assert mode.choices == NODE_MODES
     assert set(NODE_MODES) <= set(MODES)
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "reason"),
+    [
+        ("max_linear", 7.5, "libfranka: FR3 3.0 m/s"),
+        ("max_angular", 7.0, "one turn per second"),
+        ("max_linear_accel", 50.0, "13 m/s\\^2"),
+        ("max_angular_accel", 60.0, "25 rad/s\\^2"),
+        ("max_linear_jerk", 20000.0, "6500 m/s\\^3"),
+        ("max_angular_jerk", 30000.0, "12500 rad/s\\^3"),
+        ("human_timeout_s", 5.0, "a longer dead-man"),
+    ],
+)
+def test_ranges_refuse_what_no_arm_does_with_the_reason(name, value, reason):
+    # Issue 18: the ranges end above the Panda's and the FR3's libfranka limits by a factor 2.
+    with pytest.raises(WEFilterError, match=reason):
+        check_parameter(name, value)
+
+
+def test_the_fastest_allowed_speeds_have_a_fast_enough_stop_within_the_accel_ranges():
+    config = FilterSessionConfig(
+        max_linear=3.0, max_linear_accel=26.0, max_angular=2 * math.pi, max_angular_accel=50.0
+    )
+    assert config.stop_ramp_bound_s <= 0.15

@@ -64,7 +64,7 @@ def primed(**params) -> FilterSession:
 
 @pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough"])
 def test_each_human_twist_is_one_core_filter_step_with_the_latest_robot_twist(mode):
-    s = session(mode=mode, max_linear=10.0, max_angular=20.0)
+    s = session(mode=mode, max_linear=3.0, max_angular=6.0)  # the clamp never acts here
     ref = make_filter(mode, dof=6)
     rng = np.random.default_rng(1)
     t = T0
@@ -86,7 +86,7 @@ def test_each_human_twist_is_one_core_filter_step_with_the_latest_robot_twist(mo
 
 def test_mig_runs_in_code_with_the_task_cost_gradient_forwarded():
     s = FilterSession(
-        FilterSessionConfig(mode="mig", max_linear=10.0, max_angular=20.0, **LIMITER_OFF)
+        FilterSessionConfig(mode="mig", max_linear=3.0, max_angular=6.0, **LIMITER_OFF)
     )
     s.on_robot_twist(tw(T0, R), T0)
     grad = -H  # a cost that the human's action decreases
@@ -1131,8 +1131,8 @@ def test_a_speed_limit_whose_stop_would_take_too_long_is_refused():
     speeds=st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)), min_size=1,
                     max_size=6),
     gaps=st.lists(st.integers(5 * MS, 60 * MS), min_size=6, max_size=6),
-    a_lin=st.floats(10 / 3, 50.0),
-    a_ang=st.floats(20 / 3, 100.0),
+    a_lin=st.floats(10 / 3, 26.0),  # issue 18: at most twice the Panda's 13 m/s^2
+    a_ang=st.floats(20 / 3, 50.0),
     timeout_ms=st.integers(10, 500),
 )  # fmt: skip
 def test_any_motion_stops_within_the_bound_and_never_with_a_forbidden_step(
@@ -1169,8 +1169,8 @@ _input = st.tuples(
 @settings(max_examples=150, deadline=None)
 @given(
     inputs=st.lists(_input, min_size=1, max_size=25),
-    a_lin=st.floats(10 / 3, 50.0),
-    a_ang=st.floats(20 / 3, 100.0),
+    a_lin=st.floats(10 / 3, 26.0),  # issue 18: at most twice the Panda's 13 m/s^2
+    a_ang=st.floats(20 / 3, 50.0),
     human_ms=st.integers(10, 500),
     robot_ms=st.integers(10, 500),
     phase=st.integers(0, WATCHDOG_NS - 1),
@@ -1403,7 +1403,7 @@ def test_the_next_fresh_human_input_after_hand_tracked_true_moves_the_arm_again(
 
 def test_a_session_never_told_of_presence_keeps_the_deadman_alone():
     s = defaults(mode="ocip_robot")
-    assert s.operator_present is None
+    assert ("operator_present", "unknown") in s.diagnostics(T0).key_values()
     out = drive(s, T0 + MS, T0 + 300 * MS, human=np.zeros(6))
     assert out[-1][1].any()
     assert s.counters["presence_stops"] == 0
@@ -1447,3 +1447,44 @@ def test_start_paused_starts_paused_until_resumed():
     assert s.on_human_twist(tw(T0 + MS, FAST), T0 + MS).twist is None
     s.resume(T0 + 2 * MS)
     assert s.on_human_twist(tw(T0 + 3 * MS, FAST), T0 + 3 * MS).twist.twist.any()
+
+
+# ---------------------------------------------------------------- c0 is the command sent (issue 18)
+
+
+def test_with_the_clamp_active_c0_is_the_command_sent():
+    # Eq. 3 with c0 the previous command published: W_c = m_R/2 (c0^2 - c^2) + m_H/2 (h0^2 - h^2)
+    s = primed(mode="we", max_linear=0.05, robot_timeout_s=5.0, human_timeout_s=1.0)
+    rng = np.random.default_rng(7)
+    sent, h0, clamped = np.zeros(6), np.zeros(6), 0
+    for k in range(1, 40):
+        t = T0 + k * 33 * MS
+        h = rng.uniform(-0.3, 0.3, 6)
+        s.on_robot_twist(tw(t, R), t)
+        out = s.on_human_twist(tw(t, h), t)
+        c = s.config
+        u_con = h - out.debug.e_c * _den(sent - h0, c.tolerance)  # Eq. 2 solved for c
+        expected_w = 0.5 * c.m_r * (sent**2 - u_con**2) + 0.5 * c.m_h * (h0**2 - h**2)
+        np.testing.assert_allclose(out.debug.effort, expected_w, rtol=1e-9, atol=1e-12)
+        clamped += int(not np.allclose(out.twist.twist, u_con))
+        sent, h0 = out.twist.twist, h
+    assert clamped > 20  # the clamp made the command sent differ from the filter's output
+
+
+def _den(diff: np.ndarray, tol: float) -> np.ndarray:
+    """Eq. 2's denominator (c0 - h0) + s*tol, s = sign(c0 - h0), +1 at 0."""
+    return diff + np.where(diff >= 0.0, tol, -tol)
+
+
+def test_c0_after_a_stop_ramp_is_the_ramps_last_command():
+    s = defaults(mode="we", robot_timeout_s=5.0, max_output_gap_s=1.0)
+    t_h = up_to_speed(s)[-1][0]
+    begin = t_h + 200 * MS - RAMP_NS - WATCHDOG_NS
+    last = s.tick(begin).twist.twist  # the early stop's first command
+    t = begin + 2 * MS
+    s.on_robot_twist(tw(t, FAST), t)
+    out = s.on_human_twist(tw(t, FAST), t)  # a fresh step resumes from the ramp
+    # The filter was reset at the stop (h0 = 0); c0 is the ramp's command.
+    cfg = s.config
+    expected_w = 0.5 * cfg.m_r * (last**2 - FAST**2) + 0.5 * cfg.m_h * (0.0 - FAST**2)
+    np.testing.assert_allclose(out.debug.effort, expected_w, rtol=1e-9, atol=1e-12)

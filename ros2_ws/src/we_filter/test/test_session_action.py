@@ -23,7 +23,7 @@ WATCHDOG_NS = round(WATCHDOG_PERIOD_S * S)
 H = np.array([0.1, -0.05, 0.02, 0.2, -0.1, 0.05, 0.01])
 R = np.array([0.08, 0.04, 0.02, 0.1, 0.1, -0.05, 0.02])
 LIMITER_OFF = {"max_linear_accel": 0.0, "max_angular_accel": 0.0}
-NO_LIMITS = {**LIMITER_OFF, "max_linear": 10.0, "max_angular": 20.0, "max_gripper": 1.0}
+NO_LIMITS = {**LIMITER_OFF, "max_linear": 3.0, "max_angular": 6.0, "max_gripper": 1.0}
 FAST = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.2])
 
 

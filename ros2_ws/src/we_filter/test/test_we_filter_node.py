@@ -17,8 +17,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64, Float64MultiArray
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool, Float64, Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
 from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
 from we_filter.we_filter_node import WEFilterNode, main
@@ -65,6 +65,7 @@ class Rig:
     pubs: dict
     spin_until: object
     sim_clock: object
+    probe: object = None
     now: float = T0  # s, the simulated time last set
     twists: list = field(default_factory=list)
     grippers: list = field(default_factory=list)
@@ -109,9 +110,10 @@ def rig(make_node, sim_clock, spin_until):
             "robot_twist": TwistStamped,
             "human_gripper": Float64,
             "robot_gripper": Float64,
+            "hand_tracked": Bool,
         }
         pubs = {name: probe.create_publisher(t, name, 10) for name, t in types.items()}
-        r = Rig(node, pubs, spin_until, sim_clock)
+        r = Rig(node, pubs, spin_until, sim_clock, probe)
         probe.create_subscription(TwistStamped, "filtered_twist", r.twists.append, 10)
         probe.create_subscription(Float64, "filtered_gripper", r.grippers.append, 10)
         probe.create_subscription(Float64MultiArray, "filter_debug", r.debug.append, 10)
@@ -361,6 +363,8 @@ def test_invalid_startup_parameters_refuse_to_start(make_node):
     [
         (Parameter("m_r", value=-1.0), InvalidParameterValueException),
         (Parameter("m_r", value=1), InvalidParameterTypeException),
+        (Parameter("max_linear", value=7.5), InvalidParameterValueException),  # no arm does
+        (Parameter("human_timeout_s", value=5.0), InvalidParameterValueException),
     ],
     ids=["out_of_range", "int_for_double"],
 )
@@ -466,3 +470,120 @@ def test_main_reports_malformed_ros_arguments_in_one_line(capfd):
     assert status == 2
     assert "we_filter: cannot start" in err
     assert "Traceback" not in err
+
+
+# ---------------------------------------------------------------- issue 18 over DDS
+
+
+def tick_to(r: Rig, seconds: float) -> None:
+    """Advance the simulated clock to ``seconds`` and wait until the node's watchdog ran there."""
+    r.advance(seconds - r.now)
+    target = round(r.now * 1e9)
+    assert r.spin_until(lambda: r.node.session.clock_ns == target, timeout_sec=10.0)
+
+
+def settle_all(r: Rig) -> None:
+    """Spin until every message published so far has been taken (bounded by iterations)."""
+    r.spin_until(lambda: False, timeout_sec=0.5, max_iterations=50)
+
+
+def test_no_gap_over_60_ms_between_filtered_twists_before_the_final_zero(rig):
+    r = rig(mode="passthrough", robot_timeout_s=5.0)
+    r.robot()
+    settle_all(r)
+    start = r.now
+    for k in range(6):  # 30 Hz operator input
+        r.human(vec=H)
+        r.wait_twists(len(r.twists) + 1)
+        tick_to(r, start + (k + 1) * 0.033)
+    stop = len(r.twists)
+    for _ in range(50):  # the operator let go: 500 ms of 10 ms ticks
+        tick_to(r, r.now + 0.01)
+        settle_all(r) if len(r.twists) == stop else None
+    settle_all(r)
+    stamps = [to_ns(m.header.stamp) for m in r.twists]
+    vecs = [as_vec(m) for m in r.twists]
+    first_zero = vecs.index([0.0] * 6)
+    assert first_zero > stop  # repeats and the ramp came between
+    gaps = [b - a for a, b in itertools.pairwise(stamps[: first_zero + 1])]
+    assert max(gaps) <= 60_000_000, gaps
+    assert vecs[first_zero:] == [[0.0] * 6] * 3  # the final zero on three ticks, then silence
+    assert [b - a for a, b in itertools.pairwise(stamps[first_zero:])] == [10_000_000] * 2
+
+
+def test_hand_tracked_false_stops_ocip_robot_mode(rig):
+    r = rig(mode="ocip_robot", robot_timeout_s=5.0, **LIMITER_OFF)
+    r.send("hand_tracked", Bool(data=True))
+    for _ in range(3):  # a zero human twist: the baseline substitutes the planner's
+        r.robot()
+        r.human(vec=[0.0] * 6)
+        r.wait_twists(len(r.twists) + 1)
+        tick_to(r, r.now + 0.033)
+    assert as_vec(r.twists[-1]) == pytest.approx(R)
+    r.send("hand_tracked", Bool(data=False))
+    assert r.spin_until(lambda: as_vec(r.twists[-1]) == [0.0] * 6, timeout_sec=10.0)
+    absent = len(r.twists)
+    for _ in range(10):  # the operator is absent; the tracker and the planner go on
+        r.robot()
+        r.human(vec=[0.0] * 6)
+        tick_to(r, r.now + 0.033)
+    settle_all(r)
+    assert all(as_vec(m) == [0.0] * 6 for m in r.twists[absent - 1 :])
+    assert len(r.twists) <= absent + 2  # the final zeros, then silence
+
+
+def call_pause(r: Rig, client, value: bool) -> str:
+    future = client.call_async(SetBool.Request(data=value))
+    assert r.spin_until(future.done, timeout_sec=10.0)
+    assert future.result().success
+    return future.result().message
+
+
+def test_the_pause_service_stops_the_output_and_resume_resumes(rig):
+    r = rig(mode="passthrough", robot_timeout_s=5.0, **LIMITER_OFF)
+    client = r.probe.create_client(SetBool, "/teleop/we_filter/pause")
+    assert client.wait_for_service(timeout_sec=10.0)
+    r.robot()
+    r.human()
+    r.wait_twists(1)
+    assert "paused" in call_pause(r, client, True)
+    assert r.spin_until(lambda: as_vec(r.twists[-1]) == [0.0] * 6, timeout_sec=10.0)
+    for _ in range(5):  # inputs move nothing while paused
+        r.robot()
+        r.human()
+        tick_to(r, r.now + 0.033)
+    settle_all(r)
+    assert all(as_vec(m) == [0.0] * 6 for m in r.twists[1:])
+    assert r.node.session.paused
+    assert "resumed" in call_pause(r, client, False)
+    n = len(r.twists)
+    r.robot()
+    r.human()
+    assert r.spin_until(lambda: len(r.twists) > n and as_vec(r.twists[-1]) != [0.0] * 6)
+    assert as_vec(r.twists[-1]) == pytest.approx(H)
+
+
+def test_with_the_clamp_active_the_outputs_follow_c0_the_command_sent(rig):
+    r = rig(mode="we", max_linear=0.05, robot_timeout_s=5.0, human_timeout_s=1.0, **LIMITER_OFF)
+    cfg = r.node.session.config
+    rng = np.random.default_rng(3)
+    sent, h0, clamped = np.zeros(6), np.zeros(6), 0
+    r.robot()  # one planner twist (fresh for 5 s), taken before the first human step
+    settle_all(r)
+    for _ in range(15):
+        h = rng.uniform(-0.3, 0.3, 6)
+        r.human(vec=h)
+        r.wait_twists(len(r.twists) + 1)
+        assert r.spin_until(lambda: len(r.debug) == len(r.twists))
+        debug = np.array(r.debug[-1].data).reshape(4, 6)
+        e_c, effort = debug[1], debug[2]
+        diff = sent - h0
+        u_con = h - e_c * (diff + np.where(diff >= 0.0, cfg.tolerance, -cfg.tolerance))  # Eq. 2
+        # Eq. 3 with c0 the command published before: W_c = m_R/2 (c0^2 - c^2) + m_H/2 (...)
+        expected = 0.5 * cfg.m_r * (sent**2 - u_con**2) + 0.5 * cfg.m_h * (h0**2 - h**2)
+        np.testing.assert_allclose(effort, expected, rtol=1e-9, atol=1e-12)
+        out = np.array(as_vec(r.twists[-1]))
+        clamped += int(not np.allclose(out, u_con))
+        sent, h0 = out, h
+        tick_to(r, r.now + 0.02)
+    assert clamped >= 10  # the clamp acted: c0 = the command sent, not the filter's output

@@ -31,6 +31,7 @@ from we_filter.limiter import LimitedCommand, TwistRateLimiter
 from we_filter.output import FilterDebug, LogEvent, SessionOutput, SolverFlags
 from we_filter.output_state import OutputState
 from we_filter.parameters import FilterSessionConfig
+from we_filter.previous_command import set_previous_command
 from we_filter.stamped import TWIST_DOF, StampedScalar, StampedTwist
 
 __all__ = [
@@ -222,9 +223,11 @@ class Channel:
         return LimitedCommand(command, step.limited)
 
     def record(self, command: FloatArray, now_ns: int) -> None:
-        """Remember ``command`` as sent at ``now_ns`` (the limiter's reference)."""
+        """Remember ``command`` as sent at ``now_ns``: the limiter's reference, and the filter's
+        previous command ``c0`` (Eq. 6: the command sent; :mod:`we_filter.previous_command`)."""
         if self.limiter is not None and self._limited is not None:
             self.limiter.record(command[self._limited], now_ns)
+        set_previous_command(self.filter, command)
 
     @property
     def sent_ns(self) -> int | None:

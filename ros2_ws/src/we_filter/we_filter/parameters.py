@@ -89,22 +89,28 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "double",
         0.2,
         "Dead-man: when a human input is this old (s) the arm has stopped (a ramp at the "
-        "max_*_accel rates that ends there, one zero with them off) and the node holds.",
-        (0.01, 10.0),
+        "max_*_accel rates that ends there, one zero with them off) and the node holds. At most "
+        "1 s: a longer dead-man lets the arm run on a command nobody gives (MoveIt Servo halts "
+        "after 0.1 s).",
+        (0.01, 1.0),
     ),
     ParameterSpec(
         "max_linear",
         "double",
         0.5,
-        "Limit on the norm of the output linear velocity (m/s); direction is preserved.",
-        (0.0, 10.0),
+        "Limit on the norm of the output linear velocity (m/s); direction is preserved. At most "
+        "3 m/s, the fastest Cartesian translation of the arms we know (libfranka: FR3 3.0 m/s, "
+        "Panda 2.0 m/s; Franka's Panda datasheet 1.7 m/s). Profiles: we_bringup panda.yaml.",
+        (0.0, 3.0),
     ),
     ParameterSpec(
         "max_angular",
         "double",
         1.0,
-        "Limit on the norm of the output angular velocity (rad/s); direction is preserved.",
-        (0.0, 20.0),
+        "Limit on the norm of the output angular velocity (rad/s); direction is preserved. At "
+        "most 2 pi rad/s (one turn per second), above libfranka's 2.5 rad/s for the Panda and "
+        "the FR3.",
+        (0.0, 6.283185307179586),
     ),
     ParameterSpec(
         "max_gripper",
@@ -119,16 +125,36 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         5.0,
         "Limit on the rate of change of the output linear velocity (m/s^2): per step, the norm "
         "of the change is at most this times the time since the previous command (direction of "
-        "the change kept); every stop ramps down at this rate. 0: off.",
-        (0.0, 50.0),
+        "the change kept); every stop ramps down at this rate. 0: off. At most 26 m/s^2, twice "
+        "libfranka's Panda limit (13 m/s^2; FR3 9 m/s^2).",
+        (0.0, 26.0),
     ),
     ParameterSpec(
         "max_angular_accel",
         "double",
         10.0,
         "Limit on the rate of change of the output angular velocity (rad/s^2), as "
-        "max_linear_accel. 0: off.",
-        (0.0, 100.0),
+        "max_linear_accel. 0: off. At most 50 rad/s^2, twice libfranka's Panda limit "
+        "(25 rad/s^2; FR3 17 rad/s^2).",
+        (0.0, 50.0),
+    ),
+    ParameterSpec(
+        "max_linear_jerk",
+        "double",
+        0.0,
+        "Jerk limit of the output linear velocity (m/s^3); 0: off. At most 13000 m/s^3, twice "
+        "libfranka's Panda limit (6500 m/s^3; FR3 4500 m/s^3). Not yet applied by the output "
+        "limiter: a non-zero value is accepted, checked and logged as not applied.",
+        (0.0, 13000.0),
+    ),
+    ParameterSpec(
+        "max_angular_jerk",
+        "double",
+        0.0,
+        "Jerk limit of the output angular velocity (rad/s^3); 0: off. At most 25000 rad/s^3, "
+        "twice libfranka's Panda limit (12500 rad/s^3; FR3 8500 rad/s^3). Not yet applied, as "
+        "max_linear_jerk.",
+        (0.0, 25000.0),
     ),
     ParameterSpec(
         "frame_id",
@@ -192,6 +218,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 
 _SPECS: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETERS}
 
+# Why a range ends where it does: named in the refusal (rclpy's own refusal names the range; the
+# descriptor's description carries the same reason).
+_BOUND_REASONS = {
+    "max_linear": "no arm we drive moves its tool faster (libfranka: FR3 3.0 m/s, Panda 2.0 m/s)",
+    "max_angular": "one turn per second; libfranka allows 2.5 rad/s (Panda, FR3)",
+    "max_linear_accel": "twice libfranka's Panda limit of 13 m/s^2",
+    "max_angular_accel": "twice libfranka's Panda limit of 25 rad/s^2",
+    "max_linear_jerk": "twice libfranka's Panda limit of 6500 m/s^3",
+    "max_angular_jerk": "twice libfranka's Panda limit of 12500 rad/s^3",
+    "human_timeout_s": "a longer dead-man lets the arm run on a command nobody gives",
+}
+
 
 def check_parameter(name: str, value: Any) -> Any:
     """Return ``value`` if it is valid for parameter ``name``, else raise :class:`WEFilterError`.
@@ -203,7 +241,13 @@ def check_parameter(name: str, value: Any) -> Any:
     if spec is None:
         known = ", ".join(_SPECS)
         raise WEFilterError(f"unknown parameter {name!r} (known: {known})")
-    return common.check_parameter(spec, value, WEFilterError)
+    try:
+        return common.check_parameter(spec, value, WEFilterError)
+    except WEFilterError as err:
+        reason = _BOUND_REASONS.get(name)
+        if reason is None or spec.bounds is None or type(value) is not float:
+            raise
+        raise WEFilterError(f"{err}: {reason}") from err
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,6 +274,8 @@ class FilterSessionConfig:
     max_gripper: float = _SPECS["max_gripper"].default
     max_linear_accel: float = _SPECS["max_linear_accel"].default
     max_angular_accel: float = _SPECS["max_angular_accel"].default
+    max_linear_jerk: float = _SPECS["max_linear_jerk"].default
+    max_angular_jerk: float = _SPECS["max_angular_jerk"].default
     frame_id: str = _SPECS["frame_id"].default
     output_stamp: str = _SPECS["output_stamp"].default
     human_input_stamped: bool = _SPECS["human_input_stamped"].default

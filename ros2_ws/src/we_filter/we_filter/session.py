@@ -210,9 +210,9 @@ class FilterSession:
         return all(c.state.state in (State.PAUSING, State.PAUSED) for c in self._channels)
 
     @property
-    def operator_present(self) -> bool | None:
-        """The last ``hand_tracked`` value (None: never told)."""
-        return self._present
+    def clock_ns(self) -> int | None:
+        """The clock's value at the last input or tick (None before the first)."""
+        return self._admission.last_now
 
     def reconfigure(self, config: FilterSessionConfig) -> None:
         """Apply ``config``, or raise :class:`WEFilterError` and change nothing.

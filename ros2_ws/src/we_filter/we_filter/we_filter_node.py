@@ -115,6 +115,11 @@ class WEFilterNode(Node):
                 qos_profile_sensor_data,
             )
         self.create_subscription(Bool, HAND_TRACKED, self._on_hand_tracked, qos_profile_sensor_data)
+        if config.max_linear_jerk or config.max_angular_jerk:
+            self.get_logger().warning(
+                "max_linear_jerk and max_angular_jerk are checked but not applied yet: the output "
+                "limiter bounds the acceleration only"
+            )
         self.get_logger().info(
             f"filtering in mode {config.mode!r}, frame {config.frame_id or '(first seen)'!r}, "
             f"output limiter {config.max_linear_accel} m/s^2, {config.max_angular_accel} rad/s^2 "
