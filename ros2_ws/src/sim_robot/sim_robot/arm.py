@@ -80,16 +80,6 @@ class PandaArm:
         twist = np.concatenate([link[6], link[7]])
         return np.array(link[4]), np.array(link[5]), twist
 
-    @property
-    def held_twist(self) -> FloatArray:
-        """The twist (6,) being executed (zero after ``stop``)."""
-        return self._twist.copy()
-
-    @property
-    def held_gripper_velocity(self) -> float:
-        """The gripper opening velocity (m/s) being executed."""
-        return self._gripper_velocity
-
     def set_command(self, twist: FloatArray, gripper_velocity: float) -> None:
         """Hold ``twist`` (6,) and ``gripper_velocity``; the next ``resolve`` makes them qdot."""
         self._twist = np.array(twist, dtype=float)

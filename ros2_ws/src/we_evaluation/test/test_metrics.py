@@ -12,13 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
+from we_common import action_metrics
 from we_evaluation.errors import EvaluationError
 from we_evaluation.metrics import (
     TrialRecord,
     action_acceptance,
     comparison_table,
     completion_time,
-    cosine_distance,
     geometric_mean,
     mean_cosine_distance,
     metric_summary,
@@ -28,12 +28,16 @@ from we_evaluation.metrics import (
     student_t_test,
     success_rate,
     summarize_mode,
-    trial_record,
     welch_t_test,
     zero_fallback_slack,
 )
 from we_evaluation.scenarios import run_filter
 from we_filter.factory import make_filter
+
+
+def cosine_distance(u_h, u_con):
+    """Eq. 7 per step, the one implementation (we_common.action_metrics), refusing as here."""
+    return action_metrics.cosine_distance(u_h, u_con, error=EvaluationError)
 
 
 def test_cosine_distance_of_eq_7_per_step():
@@ -367,18 +371,6 @@ def test_n1_chi_squared_without_failures_shows_no_difference():
 
 def record(mode, success, t, acc=0.5, cos=0.1, eq5=0.4):
     return TrialRecord(mode, success, t if success else None, cos, acc, eq5)
-
-
-def test_trial_record_from_logs():
-    h = np.array([[0.1, 0.0], [0.0, 0.0], [0.2, 0.1]])
-    c = np.array([[0.1, 0.0], [0.0, 0.0], [0.0, 0.1]])
-    acc = np.array([[True, True], [True, True], [False, True]])
-    rec = trial_record("we", h, c, acc, success=True, completion_time=12.5)
-    assert rec.per_dof_acceptance_eq5 == pytest.approx(3 / 4)
-    assert rec.action_acceptance_eq8 == pytest.approx(2 / 3)  # the idle step is not accepted
-    assert rec.cosine_distance_eq7 == pytest.approx((0 + 0 + (1 - 0.1 / math.hypot(0.2, 0.1))) / 3)
-    with pytest.raises(EvaluationError, match="completion_time"):
-        trial_record("we", h, c, acc, success=True, completion_time=-1.0)
 
 
 def test_summary_uses_successful_trials_for_time():

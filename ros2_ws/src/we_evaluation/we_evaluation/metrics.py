@@ -3,9 +3,9 @@
 Per trial (one episode of ``T`` steps of an action of ``dof`` components, ``u_H`` the human's
 action, ``u_con`` the command applied in its place):
 
-* :func:`cosine_distance` (Eq. 7): how far ``u_con`` points from ``u_H``, per step, and
-  :func:`mean_cosine_distance` over a trial. Zero vectors, which Eq. 7 leaves undefined (0/0):
-  ``D = 0`` when both are zero, ``D = 1`` (orthogonal) when exactly one is.
+* :func:`mean_cosine_distance` (Eq. 7): how far ``u_con`` points from ``u_H``, over a trial (per
+  step: :func:`we_common.action_metrics.cosine_distance`). Zero vectors, which Eq. 7 leaves
+  undefined (0/0): ``D = 0`` when both are zero, ``D = 1`` (orthogonal) when exactly one is.
 * :func:`action_acceptance` (Eq. 8, the paper's acceptance ratio): the share of steps with
   ``u_H·u_con > 0`` over the whole action vector; a step with ``u_H = 0`` has ``u_H·u_con = 0``
   and is not accepted. The filter node's ``action_acceptance_eq8`` (``we_filter.diagnostics``).
@@ -81,7 +81,6 @@ __all__ = [
     "action_acceptance",
     "comparison_table",
     "completion_time",
-    "cosine_distance",
     "geometric_mean",
     "mean_cosine_distance",
     "metric_summary",
@@ -91,7 +90,6 @@ __all__ = [
     "student_t_test",
     "success_rate",
     "summarize_mode",
-    "trial_record",
     "welch_t_test",
     "zero_fallback_slack",
 ]
@@ -117,13 +115,6 @@ def _matrix(
 def _present(h: FloatArray) -> npt.NDArray[np.bool_]:
     """The steps with an operator: ``u_H`` not all NaN; the others must be finite."""
     return action_metrics.operator_present(h, error=EvaluationError)
-
-
-def cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> FloatArray:
-    """Eq. 7 per step (:func:`we_common.action_metrics.cosine_distance`, the one implementation
-    the live pipeline scores its episodes with too), in [0, 2]; ``(T, dof)`` in, ``(T,)`` out.
-    Both zero: ``D = 0``; exactly one zero: ``D = 1``."""
-    return action_metrics.cosine_distance(u_h, u_con, error=EvaluationError)
 
 
 def mean_cosine_distance(u_h: npt.ArrayLike, u_con: npt.ArrayLike) -> float:
@@ -187,7 +178,7 @@ def zero_fallback_slack(cosine_distance_eq7: float, action_acceptance_eq8: float
 
     Why: that filter's command is ``u_con = u_H`` (accepted, ``u_H·u_R > 0``) or ``0``. Per step,
     with ``a = [u_H·u_con > 0]`` (Eq. 8) and ``D`` its Eq. 7 distance (zero vectors as in
-    :func:`cosine_distance`):
+    :func:`we_common.action_metrics.cosine_distance`):
 
     * accepted, ``u_H != 0``: ``u_con = u_H``, ``a = 1``, ``D = 0``;
     * rejected, ``u_H != 0``: ``u_con = 0``, ``a = 0``, ``D = 1`` (exactly one zero vector);
@@ -511,30 +502,6 @@ class TrialRecord:
     cosine_distance_eq7: float
     action_acceptance_eq8: float
     per_dof_acceptance_eq5: float
-
-
-def trial_record(
-    mode: str,
-    u_h: npt.ArrayLike,
-    u_con: npt.ArrayLike,
-    accepted: npt.ArrayLike,
-    *,
-    success: bool,
-    completion_time: float | None,
-) -> TrialRecord:
-    """A :class:`TrialRecord` from a trial's ``(T, dof)`` logs of ``u_H``, ``u_con``, accepted."""
-    if completion_time is not None and not (math.isfinite(completion_time) and completion_time > 0):
-        raise EvaluationError(
-            f"completion_time must be None or finite and > 0, got {completion_time!r}"
-        )
-    return TrialRecord(
-        mode=mode,
-        success=bool(success),
-        completion_time=None if completion_time is None else float(completion_time),
-        cosine_distance_eq7=mean_cosine_distance(u_h, u_con),
-        action_acceptance_eq8=action_acceptance(u_h, u_con),
-        per_dof_acceptance_eq5=per_dof_acceptance(accepted, u_h),
-    )
 
 
 @dataclass(frozen=True)
