@@ -366,7 +366,7 @@ def test_invalid_startup_parameters_refuse_to_start(make_node):
         (Parameter("max_linear", value=7.5), InvalidParameterValueException),  # no arm does
         (Parameter("human_timeout_s", value=5.0), InvalidParameterValueException),
     ],
-    ids=["out_of_range", "int_for_double"],
+    ids=["out_of_range", "int_for_double", "faster_than_any_arm", "deadman_over_1_s"],
 )
 def test_startup_parameters_outside_their_descriptor_are_refused(make_node, param, error):
     with pytest.raises(error):
