@@ -20,7 +20,14 @@ from typing import Any
 import numpy as np
 from sim_robot.config import SceneLayout
 from we_bags.bag_io import bag_topics, read_bag
-from we_common.interfaces import EE_POSE, FILTERED_TWIST, HUMAN_TWIST, ROBOT_TWIST, TASK_STATUS
+from we_common.interfaces import (
+    EE_POSE,
+    FILTERED_TWIST,
+    HUMAN_TWIST,
+    OBJECT_POSE,
+    ROBOT_TWIST,
+    TASK_STATUS,
+)
 
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import NAMESPACE
@@ -33,7 +40,7 @@ TWISTS = (
     (ROBOT_TWIST, "u_R (planner)"),
     (FILTERED_TWIST, "u_con (filter)"),
 )
-OBJECT_POSE_TOPICS = ("object_pose",)  # sim_robot's object pose, when the bag has it
+OBJECT_POSE_TOPICS = (OBJECT_POSE,)  # sim_robot's object pose, when the bag has it
 
 
 @dataclass
