@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import yaml
+from we_common.interfaces import DEFAULT_NAMESPACE
 from we_filter.parameters import NODE_MODES
 
 from we_bringup.errors import BringupError
@@ -60,7 +61,7 @@ __all__ = [
 # A ROS parameter value as a YAML parameter file or `-p NAME:=VALUE` gives it.
 ParameterValue = bool | int | float | str | tuple[bool, ...] | tuple[int, ...] | tuple[float, ...]
 
-NAMESPACE = "/teleop"
+NAMESPACE = DEFAULT_NAMESPACE
 VALUE_TYPES = ("str", "bool")
 _BOOLEAN_WORDS = {"true": True, "false": False}
 
