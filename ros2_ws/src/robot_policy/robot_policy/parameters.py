@@ -37,16 +37,8 @@ def _spec(
         kind, length = "double_array", len(default)
     else:
         kind, length = ("integer" if isinstance(default, int) else "double"), None
-    return ParameterSpec(
-        name,
-        kind,
-        default,
-        description,
-        bounds,
-        read_only=True,
-        length=length,
-        former_names=(former,) if former else (),
-    )
+    options = {"read_only": True, "length": length, "former_names": (former,) if former else ()}
+    return ParameterSpec(name, kind, default, description, bounds, **options)
 
 
 _PARAMETER_OF_FIELD = {

@@ -57,14 +57,9 @@ def _spec(
     former: str | None = None,
 ) -> ParameterSpec:
     # The node reads every parameter once at start-up: all are read-only.
+    formers = (former,) if former else ()
     return ParameterSpec(
-        name,
-        kind,
-        default,
-        description,
-        bounds,
-        read_only=True,
-        former_names=(former,) if former else (),
+        name, kind, default, description, bounds, read_only=True, former_names=formers
     )
 
 
