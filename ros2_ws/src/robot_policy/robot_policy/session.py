@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from we_common.checks import Verdict
 from we_common.interfaces import BASE_FRAME
 
 from robot_policy.errors import PolicyError
@@ -36,14 +37,6 @@ class PolicySessionConfig:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.state_timeout) and self.state_timeout > 0.0):
             raise PolicyError(f"state_timeout must be finite and > 0 s, got {self.state_timeout!r}")
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """``accepted``, or refused with a ``reason`` naming the offending value."""
-
-    accepted: bool
-    reason: str = ""
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
+from we_common.checks import Verdict
 from we_common.interfaces import BASE_FRAME
 from we_common.scene_layout import BIN_POSITION
 
@@ -116,14 +117,6 @@ class OperatorState(Enum):
     STEERING = "steering"
     LOST = "lost"
     ENDED = "ended"
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """Whether an input was taken; ``reason`` says why not."""
-
-    accepted: bool
-    reason: str = ""
 
 
 @dataclass(frozen=True)

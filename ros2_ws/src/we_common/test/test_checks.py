@@ -30,3 +30,12 @@ def test_finite_vector_names_the_offending_element():
         finite_vector("p", [0.0, math.nan, 1.0], 3, _Error)
     with pytest.raises(_Error, match="must have 3 entries, got 2"):
         finite_vector("p", [0.0, 1.0], 3, _Error)
+
+
+def test_a_verdict_is_accepted_without_a_reason_or_refused_with_one():
+    from we_common.checks import Verdict
+
+    assert Verdict(True) == Verdict(accepted=True, reason="")
+    refused = Verdict(False, "frame_id 'map' is not 'panda_link0'")
+    assert not refused.accepted
+    assert "map" in refused.reason

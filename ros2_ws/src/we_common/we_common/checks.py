@@ -2,15 +2,26 @@
 
 Each function returns the value as a float (or a tuple of floats) or raises ``error`` (the
 caller's package exception type) with a message that names the value: ``name`` is the field or
-parameter the caller checks.
+parameter the caller checks. :class:`Verdict` is the sessions' answer to one input message:
+taken, or refused with the reason the node logs.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["finite_number", "finite_vector", "non_negative_number", "positive_number"]
+__all__ = ["Verdict", "finite_number", "finite_vector", "non_negative_number", "positive_number"]
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether a session took an input: ``accepted``, or refused with a ``reason`` naming the
+    offending value."""
+
+    accepted: bool
+    reason: str = ""
 
 
 def finite_number(name: str, value: Any, error: type[Exception] = ValueError) -> float:
