@@ -33,6 +33,7 @@ import time
 import numpy as np
 from scipy.optimize import minimize_scalar
 from we_filter import WEFilter
+from we_filter.core import FilterResult
 
 DOF = 7
 GOAL_MEDIAN_US = 15.0
@@ -106,24 +107,43 @@ def time_stream(f: WEFilter, steps: int) -> tuple[list[int], list[int], float]:
     that both are sampled across the whole run; the closed form is timed on the other steps.
     """
     H, R = stream(steps)
-    clock = time.perf_counter_ns
     f.reset()
-    fast, ref, worst = [], [], 0.0
+    fast: list[int] = []
+    ref: list[int] = []
+    worst = 0.0
     h0 = r0 = c0 = np.zeros(DOF)
     for k in range(steps):
         h, r = H[k], R[k]
-        if k % BLOCK < REF_PER_BLOCK:
-            t0 = clock()
-            c = reference_step(h, r, h0, r0, c0)
-            ref.append(clock() - t0)
-            res = f.step(h, r)
-            worst = max(worst, float(np.abs(c - res.u_con).max()))
-        else:
-            t0 = clock()
-            res = f.step(h, r)
-            fast.append(clock() - t0)
+        res, gap = timed_step(f, h, r, k, fast, ref, (h0, r0, c0))
+        worst = max(worst, gap)
         h0, r0, c0 = h, r, res.u_con
     return fast, ref, worst
+
+
+def timed_step(
+    f: WEFilter,
+    h: np.ndarray,
+    r: np.ndarray,
+    k: int,
+    fast: list[int],
+    ref: list[int],
+    previous: tuple[np.ndarray, np.ndarray, np.ndarray],
+    xatol: float = 1e-9,
+) -> tuple[FilterResult, float]:
+    """Step ``k`` of a run: on a block's first steps the reference (from the ``previous``
+    ``h0, r0, c0``) is timed (into ``ref``) and the closed form compared with it (the gap
+    returned); on the others the closed form is timed (into ``fast``), gap 0."""
+    clock = time.perf_counter_ns
+    if k % BLOCK < REF_PER_BLOCK:
+        t0 = clock()
+        c = reference_step(h, r, *previous, xatol=xatol)
+        ref.append(clock() - t0)
+        res = f.step(h, r)
+        return res, float(np.abs(c - res.u_con).max())
+    t0 = clock()
+    res = f.step(h, r)
+    fast.append(clock() - t0)
+    return res, 0.0
 
 
 def time_departures(
@@ -131,22 +151,15 @@ def time_departures(
 ) -> tuple[list[int], list[int], float]:
     """Per-step times (ns) of a step that rejects every DOF (Eq. 6 solved 7 times), in blocks."""
     prev, H, R = departures(cases)
-    clock = time.perf_counter_ns
-    fast, ref, worst = [], [], 0.0
+    fast: list[int] = []
+    ref: list[int] = []
+    worst = 0.0
     for k in range(cases):
         f.reset()
         f.step(prev[k], prev[k])
-        h, r = H[k], R[k]
-        if k % BLOCK < REF_PER_BLOCK:
-            t0 = clock()
-            c = reference_step(h, r, prev[k], prev[k], prev[k], xatol=xatol)
-            ref.append(clock() - t0)
-            res = f.step(h, r)
-            worst = max(worst, float(np.abs(c - res.u_con).max()))
-        else:
-            t0 = clock()
-            res = f.step(h, r)
-            fast.append(clock() - t0)
+        h, r, p = H[k], R[k], prev[k]
+        res, gap = timed_step(f, h, r, k, fast, ref, (p, p, p), xatol)
+        worst = max(worst, gap)
         if res.accepted.any():
             raise AssertionError("departure case accepted a DOF")
     return fast, ref, worst
