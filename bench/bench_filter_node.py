@@ -69,7 +69,7 @@ from we_bringup.pipeline import PIPELINE  # noqa: E402
 from we_bringup.runner import node_command  # noqa: E402
 from we_common.geometry import clamp_norm  # noqa: E402
 from we_filter.factory import make_filter  # noqa: E402
-from we_filter.parameters import FilterSessionConfig  # noqa: E402
+from we_filter.parameters import PARAMETERS, FilterSessionConfig  # noqa: E402
 from we_filter.session import FilterSession  # noqa: E402
 from we_filter.stamped import StampedTwist  # noqa: E402
 from we_filter.we_filter_node import WEFilterNode  # noqa: E402
@@ -103,10 +103,17 @@ def summary(name: str, latencies_s: list[float], total_s: float) -> dict[str, ob
     }
 
 
+def _largest(name: str) -> float:
+    """The largest value the node's parameter ``name`` accepts (its range's upper end)."""
+    (spec,) = (spec for spec in PARAMETERS if spec.name == name)
+    return float(spec.bounds[1])
+
+
 def bench_session() -> dict[str, object]:
     hs, rs = inputs(STEPS + WARMUP)
-    wide = {"max_linear": 10.0, "max_angular": 20.0, "max_linear_accel": 0.0}
-    session = FilterSession(FilterSessionConfig(**wide, max_angular_accel=0.0))
+    wide = {name: _largest(name) for name in ("max_linear", "max_angular")}
+    off = {"max_linear_accel": 0.0, "max_angular_accel": 0.0}  # the limiter stays off
+    session = FilterSession(FilterSessionConfig(**wide, **off))
     t = 1_000_000_000_000
     lat = []
     start = time.perf_counter()
@@ -138,7 +145,7 @@ def bench_node() -> dict[str, object]:
     executor = SingleThreadedExecutor(context=context)
     # Messages are built before the timed loop and stamped just before they are sent (a loaded
     # machine may take longer than the input timeouts over the whole loop).
-    timeouts = [Parameter("human_timeout_s", value=10.0), Parameter("robot_timeout_s", value=10.0)]
+    timeouts = [Parameter(n, value=_largest(n)) for n in ("human_timeout_s", "robot_timeout_s")]
     # The outputs are checked against the core filter: the rate limiter (on by default) stays off.
     timeouts += [Parameter(n, value=0.0) for n in ("max_linear_accel", "max_angular_accel")]
     node = WEFilterNode(context=context, namespace="/teleop", parameter_overrides=timeouts)
