@@ -26,6 +26,7 @@ from pathlib import Path
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES, make_filter
 
+from we_evaluation.arguments import positive_float
 from we_evaluation.errors import EvaluationError
 from we_evaluation.metrics import action_acceptance, mean_cosine_distance, per_dof_acceptance
 from we_evaluation.plots import plot_commands, plot_effort_restitution, save_png
@@ -69,16 +70,6 @@ def _csv_list(allowed: Sequence[str], what: str):
     return parse
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from err
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return value
-
-
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="we_demo",
@@ -101,10 +92,10 @@ def _parser() -> argparse.ArgumentParser:
         help=f"comma-separated scenarios (default: {','.join(scenario_names())})",
     )
     p.add_argument(
-        "--rate", type=_positive_float, default=30.0, help="control rate in Hz (default 30)"
+        "--rate", type=positive_float, default=30.0, help="control rate in Hz (default 30)"
     )
     p.add_argument(
-        "--duration", type=_positive_float, default=3.0, help="scenario length in s (default 3)"
+        "--duration", type=positive_float, default=3.0, help="scenario length in s (default 3)"
     )
     p.add_argument(
         "--tolerance",
