@@ -587,3 +587,42 @@ def test_with_the_clamp_active_the_outputs_follow_c0_the_command_sent(rig):
         sent, h0 = out, h
         tick_to(r, r.now + 0.02)
     assert clamped >= 10  # the clamp acted: c0 = the command sent, not the filter's output
+
+
+def test_debug_topics_name_each_quantity_and_dof_for_plotting_tools(rig):
+    r = rig(mode="we", robot_timeout_s=5.0, **LIMITER_OFF)
+    got: dict = {}
+    for q in ("u_h", "u_r", "u_con", "e_r", "e_c", "w_c", "accepted"):
+        r.probe.create_subscription(
+            TwistStamped, f"/teleop/we_filter/debug/twist/{q}", got.setdefault(q, []).append, 10
+        )
+    grip: list = []
+    r.probe.create_subscription(Float64, "/teleop/we_filter/debug/gripper/u_h", grip.append, 10)
+    tick_to(r, r.now + 1.0)  # the node looks for ~/debug/ subscribers once a second
+    r.robot()
+    settle_all(r)
+    r.human(vec=H)
+    r.send("robot_gripper", Float64(data=0.01))
+    settle_all(r)
+    r.send("human_gripper", Float64(data=0.02))
+    assert r.spin_until(lambda: all(got.values()) and grip and r.debug, timeout_sec=10.0)
+    assert as_vec(got["u_h"][0]) == pytest.approx(H)
+    assert as_vec(got["u_r"][0]) == pytest.approx(R)
+    twist_debug = next(d for d in r.debug if d.layout.dim[1].size == 6)
+    rows = np.array(twist_debug.data).reshape(4, 6)
+    assert as_vec(got["e_r"][0]) == pytest.approx(rows[0].tolist())
+    assert as_vec(got["w_c"][0]) == pytest.approx(rows[2].tolist())
+    assert got["u_con"][0].header.frame_id == FRAME
+    assert grip[0].data == pytest.approx(0.02)
+
+
+def test_diagnostics_carry_the_hardware_id_the_output_state_and_are_ok_when_idle(rig):
+    r = rig(mode="passthrough")
+    tick_to(r, r.now + 1.0)
+    assert r.spin_until(lambda: r.diagnostics, timeout_sec=10.0)
+    status = r.diagnostics[-1].status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.hardware_id == "/teleop/we_filter"
+    assert status.level == b"\x00"
+    assert values["output_state_twist"] == "IDLE"
+    assert values["paused"] == "false"

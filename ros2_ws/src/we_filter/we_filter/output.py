@@ -47,10 +47,12 @@ class FilterDebug:
 
     ``e_r`` (coefficient of restitution e_R, Eq. 2), ``e_c`` (Eq. 2 with the command c),
     ``effort`` (the work-energy W_c of Eq. 3, J for m/s) and ``accepted`` are each shaped
-    ``(len(labels),)``. ``accepted`` is the per-DOF Eq. 5 flag (``|e_R| < e_b``: the human's
-    component admitted unchanged; a baseline sets it by its own rule), the flags the diagnostics'
-    per-DOF acceptance counts; it is not the paper's Eq. 8, a per-step test of the whole action
-    (``u_H·u_con > 0``, :mod:`we_filter.diagnostics`).
+    ``(len(labels),)``, and so are the step's ``u_h``, ``u_r`` and ``u_con`` (the filter's
+    output, before the clamp and the limiter) when the session records them. ``accepted`` is
+    the per-DOF Eq. 5 flag (``|e_R| < e_b``: the human's component admitted unchanged; a
+    baseline sets it by its own rule), the flags the diagnostics' per-DOF acceptance counts;
+    it is not the paper's Eq. 8, a per-step test of the whole action (``u_H·u_con > 0``,
+    :mod:`we_filter.diagnostics`).
     """
 
     stamp_ns: int
@@ -60,11 +62,27 @@ class FilterDebug:
     e_c: npt.NDArray[np.float64]
     effort: npt.NDArray[np.float64]
     accepted: npt.NDArray[np.bool_]
+    u_h: npt.NDArray[np.float64] | None = None
+    u_r: npt.NDArray[np.float64] | None = None
+    u_con: npt.NDArray[np.float64] | None = None
 
     @classmethod
     def join(cls, channel: str, debugs: tuple[FilterDebug, ...]) -> FilterDebug:
         """The steps of several channels as one, their DOFs in order (the first one's stamp)."""
-        return _join(cls, channel, debugs, ("e_r", "e_c", "effort", "accepted"))
+        rows = ("e_r", "e_c", "effort", "accepted")
+        if all(d.u_h is not None and d.u_r is not None and d.u_con is not None for d in debugs):
+            rows += ("u_h", "u_r", "u_con")
+        return _join(cls, channel, debugs, rows)
+
+    def quantities(self) -> dict[str, npt.NDArray[np.float64]]:
+        """Each quantity per DOF by its debug-topic name: ``u_h``, ``u_r`` (the inputs),
+        ``u_con`` (the filter's output, before the clamp and the limiter), ``e_r``, ``e_c``,
+        ``w_c`` and ``accepted`` (1.0 or 0.0); the inputs and output only when recorded."""
+        named = {"u_h": self.u_h, "u_r": self.u_r, "u_con": self.u_con}
+        out = {k: np.asarray(v, dtype=np.float64) for k, v in named.items() if v is not None}
+        out.update(e_r=self.e_r, e_c=self.e_c, w_c=self.effort)
+        out["accepted"] = self.accepted.astype(np.float64)
+        return out
 
     def layout(self) -> tuple[tuple[str, int, int], ...]:
         """std_msgs/MultiArrayLayout dimensions ``(label, size, stride)``, row-major.

@@ -359,7 +359,10 @@ def _debug(
             f"range (inputs up to {float(np.max(np.abs(u_h))):.3g}, tolerance "
             f"{ctx.config.tolerance}); published as +-{_FLOAT_MAX:.6g}, undetermined ones as 0",
         )  # fmt: skip
-    debug = FilterDebug(out_stamp, ch.name, ch.labels, *internals, accepted=accepted)
+    debug = FilterDebug(
+        out_stamp, ch.name, ch.labels, *internals, accepted=accepted, u_h=u_h, u_r=ch.robot,
+        u_con=np.asarray(res.u_con, dtype=np.float64),
+    )  # fmt: skip
     return debug, events
 
 

@@ -17,7 +17,9 @@ Topics (node-relative names of :mod:`we_common.interfaces`; the launch file uses
   ``filter_debug``
   (std_msgs/Float64MultiArray, one per filter step: rows ``e_R, e_c, W_c, accepted`` by columns
   of the channel's DOFs, labelled in ``layout.dim``; see ``FilterDebug.layout``) and
-  ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz);
+  ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz), and per filter step, while anybody
+  subscribes (checked once a second), ``~/debug/twist/<q>`` (TwistStamped, one DOF per field)
+  and ``~/debug/gripper/<q>`` (Float64) for each quantity ``q`` of :data:`DEBUG_QUANTITIES`;
 * in: ``hand_tracked`` (std_msgs/Bool, sensor-data QoS): false, the operator is absent, stops
   every channel as the dead-man does, in every mode; never received, the dead-man alone;
 * service ``~/reset`` (std_srvs/Trigger): filter state back to zero;
@@ -31,11 +33,13 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Float64
 from std_srvs.srv import SetBool, Trigger
 from we_common.interfaces import (
     DIAGNOSTICS,
@@ -50,13 +54,31 @@ from we_common.parameters import declare_parameters
 from we_filter.errors import WEFilterError
 from we_filter.messages import NODE_NAME, OUTPUT_TYPES, MessageBuilder, input_types, reader
 from we_filter.parameters import PARAMETERS, FilterSessionConfig
-from we_filter.session import WATCHDOG_PERIOD_S, FilterSession, SessionOutput, status_name
+from we_filter.session import (
+    GRIPPER_LABELS,
+    TWIST_LABELS,
+    WATCHDOG_PERIOD_S,
+    FilterDebug,
+    FilterSession,
+    SessionOutput,
+    status_name,
+)
 from we_filter.stamped import TWIST_DOF, StampedTwist
 
-__all__ = ["DIAGNOSTICS_PERIOD_S", "WATCHDOG_PERIOD_S", "WEFilterNode", "main", "output_qos"]
+__all__ = [
+    "DEBUG_QUANTITIES",
+    "DIAGNOSTICS_PERIOD_S",
+    "WATCHDOG_PERIOD_S",
+    "WEFilterNode",
+    "main",
+    "output_qos",
+]
 
 DIAGNOSTICS_PERIOD_S = 1.0
 OUTPUT_QOS_DEPTH = 10
+DEBUG_QUANTITIES = ("u_h", "u_r", "u_con", "e_r", "e_c", "w_c", "accepted")
+"""The per-step quantities of ``~/debug/twist/<name>`` (TwistStamped: ``linear.x`` is the value
+for ``vx``, ..., ``angular.z`` for ``wz``) and ``~/debug/gripper/<name>`` (Float64)."""
 
 
 def output_qos(reliable: bool) -> QoSProfile:
@@ -100,6 +122,20 @@ class WEFilterNode(Node):
         self._gripper_pub = publishers[FILTERED_GRIPPER]
         self._debug_pub = publishers[FILTER_DEBUG]
         self._diagnostics_pub = publishers[DIAGNOSTICS]
+        self._debug_topics = {
+            part: {
+                # No QoS event handlers: each would be walked at every wait of the executor.
+                name: self.create_publisher(
+                    msg_class,
+                    f"~/debug/{part}/{name}",
+                    OUTPUT_QOS_DEPTH,
+                    event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
+                )
+                for name in DEBUG_QUANTITIES
+            }
+            for part, msg_class in (("twist", TwistStamped), ("gripper", Float64))
+        }
+        self._debug_wanted = False  # a ~/debug/ topic has a subscriber (checked at 1 Hz)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
         self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog)
@@ -157,6 +193,12 @@ class WEFilterNode(Node):
         self._run(self._session.tick)
 
     def _on_diagnostics(self) -> None:
+        # Off the hot path: whether anybody reads ~/debug/ is asked once a second.
+        self._debug_wanted = any(
+            pub.get_subscription_count() > 0
+            for pubs in self._debug_topics.values()
+            for pub in pubs.values()
+        )
         report = self._session.diagnostics(self._now_ns())
         self._diagnostics_pub.publish(
             self._build.diagnostics(report, self._status_name, self._hardware_id)
@@ -208,6 +250,8 @@ class WEFilterNode(Node):
         # Building the debug array costs as much as the twist: only for an actual subscriber.
         if out.debug is not None and self._debug_pub.get_subscription_count() > 0:
             self._debug_pub.publish(self._build.debug(out.debug))
+        if out.debug is not None and self._debug_wanted:
+            self._publish_debug(out.debug)
         # One call site per severity: real rclpy raises when a site changes severity between calls.
         logger = self.get_logger()
         for event in out.events:
@@ -215,6 +259,21 @@ class WEFilterNode(Node):
                 logger.error(event.message)
             else:
                 logger.warning(event.message)
+
+    def _publish_debug(self, debug: FilterDebug) -> None:
+        """The step's quantities on ``~/debug/``: the twist DOFs as a TwistStamped, the gripper's
+        as a Float64 (a whole-action step on both)."""
+        quantities = debug.quantities()
+        if debug.labels[:TWIST_DOF] == TWIST_LABELS:
+            pubs = self._debug_topics["twist"]
+            frame = self._session.frame_id
+            for name, values in quantities.items():
+                twist = StampedTwist(debug.stamp_ns, frame, values[:TWIST_DOF])
+                pubs[name].publish(self._build.twist_stamped(twist))
+        if debug.labels[-1] == GRIPPER_LABELS[0]:
+            pubs = self._debug_topics["gripper"]
+            for name, values in quantities.items():
+                pubs[name].publish(self._build.float64(float(values[-1])))
 
     def _publish_zero(self, now_ns: int) -> None:
         frame = self._session.frame_id
