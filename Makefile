@@ -121,7 +121,7 @@ solvers: setup
 # The committed runs of results/ (their sizes: what fitted on the loaded 2-core machine of issue
 # 20; the full sizes are the defaults above), then `make docs`.
 results: setup
-	$(MAKE) table1 RESULTS=results TABLE1_EPISODES=3 TABLE1_SEEDS="0 1" \
+	$(MAKE) table1 RESULTS=results TABLE1_EPISODES=3 \
 		EVAL_FLAGS="--no-plots --no-episode-list"
 	$(MAKE) operator-sweep RESULTS=results OPSWEEP_EPISODES=16 \
 		OPSWEEP_PARAMS="--operator-param overspeed_rate=3 --operator-param overspeed_factor=2.5,5"
