@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from we_filter.core import (
+    DEFAULT_DOF,
     DEFAULT_M_H,
     DEFAULT_M_R,
     DEFAULT_TOLERANCE,
@@ -51,7 +52,7 @@ class _DirectionFilter(_StatefulFilter):
 
     def __init__(
         self,
-        dof: int = 7,
+        dof: int = DEFAULT_DOF,
         post_rejection: str = "zero",
         scope: str = "vector",
         m_r: float = DEFAULT_M_R,
@@ -156,7 +157,7 @@ class PassThrough(_StatefulFilter):
 
     def __init__(
         self,
-        dof: int = 7,
+        dof: int = DEFAULT_DOF,
         m_r: float = DEFAULT_M_R,
         m_h: float = DEFAULT_M_H,
         tolerance: float | ArrayLike = DEFAULT_TOLERANCE,

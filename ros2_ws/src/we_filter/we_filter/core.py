@@ -103,6 +103,7 @@ except ImportError:
     from numpy.core.umath import clip as _clip
 
 __all__ = [
+    "DEFAULT_DOF",
     "DEFAULT_E_BOUND",
     "DEFAULT_M_H",
     "DEFAULT_M_R",
@@ -115,6 +116,9 @@ __all__ = [
 
 DEFAULT_TOLERANCE: float = 0.01
 """Default tolerance (m/s, rad/s); see the module docstring for the justification."""
+
+DEFAULT_DOF: int = 7
+"""Components of the default action: a twist (6) and the gripper opening velocity."""
 
 DEFAULT_M_R: float = 0.5
 """Default robot mass m_R of the impact model (kg), of every filter, the node and the figures."""
@@ -426,7 +430,7 @@ class WEFilter(_StatefulFilter):
 
     def __init__(
         self,
-        dof: int = 7,
+        dof: int = DEFAULT_DOF,
         m_r: float = DEFAULT_M_R,
         m_h: float = DEFAULT_M_H,
         e_bound: float = DEFAULT_E_BOUND,

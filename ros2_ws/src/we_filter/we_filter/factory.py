@@ -28,7 +28,7 @@ import inspect
 from typing import Any
 
 from we_filter.baselines import MIGFilter, OCIPFilter, PassThrough
-from we_filter.core import WEFilter
+from we_filter.core import DEFAULT_DOF, WEFilter
 from we_filter.errors import WEFilterError
 from we_filter.numeric import NumericWEFilter
 
@@ -94,7 +94,7 @@ def mode_parameters(mode: str) -> tuple[str, ...]:
     return tuple(n for n in names if n not in ("self", "dof") and n not in fixed)
 
 
-def make_filter(mode: str, dof: int = 7, **params: Any) -> Filter:
+def make_filter(mode: str, dof: int = DEFAULT_DOF, **params: Any) -> Filter:
     """A new filter for ``mode`` with ``dof`` degrees of freedom and its keyword ``params``.
 
     Raises:

@@ -65,6 +65,7 @@ import numpy as np
 import numpy.typing as npt
 
 from we_filter.core import (
+    DEFAULT_DOF,
     DEFAULT_E_BOUND,
     DEFAULT_M_H,
     DEFAULT_M_R,
@@ -205,7 +206,7 @@ class NumericWEFilter(_StatefulFilter):
 
     def __init__(
         self,
-        dof: int = 7,
+        dof: int = DEFAULT_DOF,
         m_r: float = DEFAULT_M_R,
         m_h: float = DEFAULT_M_H,
         e_bound: float = DEFAULT_E_BOUND,
