@@ -37,6 +37,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <!-- A pip-backed rosdep key; the version is pinned in requirements.txt. -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- episode_render.py poses sim_robot's scene in a PyBullet client of its own (pip-backed). -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <!-- launch/: teleop_sim.launch.py and one launch file per node (we_bringup.launching);
        replay.launch.py is we_bags' -->
   <exec_depend>launch</exec_depend>

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
     ARGUMENTS,
+    LIVE_SCENE_CAMERA,
     MODEL_PIPELINE,
     NAMESPACE,
     NODE_LAUNCHES,
@@ -215,10 +216,14 @@ def test_format_parameter_value_refuses_other_types():
         format_parameter_value({"a": 1})
 
 
-def test_the_scene_camera_is_large_and_fast_enough_for_the_episode_video():
-    assert SCENE_CAMERA["camera_width"] >= 320
-    assert SCENE_CAMERA["camera_height"] >= 240
-    assert SCENE_CAMERA["camera_rate_hz"] >= 10.0
+def test_the_scene_camera_is_off_in_the_pipeline():
+    assert SCENE_CAMERA["camera_rate_hz"] == 0.0
+
+
+def test_the_live_scene_camera_is_large_and_fast_enough_for_the_episode_video():
+    assert LIVE_SCENE_CAMERA["camera_width"] >= 320
+    assert LIVE_SCENE_CAMERA["camera_height"] >= 240
+    assert LIVE_SCENE_CAMERA["camera_rate_hz"] >= 10.0
 
 
 def test_the_model_pipeline_runs_the_simulated_operator_in_place_of_the_hand_tracker():

@@ -431,11 +431,23 @@ def test_seed_sets_the_first_episode_of_every_seeded_node_and_param_still_wins(t
 
 
 @pytest.mark.usefixtures("_no_ament")
-def test_the_scene_camera_runs_at_the_video_size_and_rate(tmp_path):
+def test_the_scene_camera_is_off_unless_the_live_camera_is_asked_for(tmp_path):
     commands = prepare(RunOptions(out=tmp_path, isolate=False)).commands
+    sim = next(c for c in commands if c.label == "sim_robot")
+    assert sim.parameters["camera_rate_hz"] == 0.0
+
+
+@pytest.mark.usefixtures("_no_ament")
+def test_the_live_camera_runs_at_the_video_size_and_rate(tmp_path):
+    commands = prepare(RunOptions(out=tmp_path, isolate=False, live_camera=True)).commands
     sim = next(c for c in commands if c.label == "sim_robot")
     assert sim.parameters["camera_width"] == 320
     assert sim.parameters["camera_rate_hz"] == 10.0
+
+
+def test_live_camera_is_off_by_default_and_set_by_its_flag():
+    assert options_from_args(parse_args([])).live_camera is False
+    assert options_from_args(parse_args(["--live-camera"])).live_camera is True
 
 
 def _undecodable(tmp_path):

@@ -1,16 +1,19 @@
-"""The video of a live run's episodes, from sim_robot's scene camera (OpenCV's VideoWriter).
+"""The video of a live run's episodes from sim_robot's scene camera (OpenCV's VideoWriter).
 
-:class:`EpisodeVideo` takes the camera's RGB frames as they arrive (:meth:`add`) and keeps an
-episode's frames until it has ended (:meth:`end_episode`): only then is its outcome known, and
-every frame of the episode is written with the episode index, the filter mode and the outcome
-overlaid (the frames between an episode's end and the next one's start are left out). The file is
-an MPEG-4 Part 2 ``.mp4`` (fourcc ``mp4v``: the encoder this opencv-python-headless build has;
-``avc1``/H.264 is not in it), at the camera's rate, frames scaled up to at least
-:data:`MIN_SIZE`. :func:`read_video` decodes a written file (the tests check it).
+:class:`EpisodeVideo` takes the camera's RGB frames as they come (:meth:`add`: rendered from the
+bag after the run by :mod:`we_bringup.episode_render`, or live from sim_robot's camera with
+``we_pipeline --live-camera``) and keeps an episode's frames until it has ended
+(:meth:`end_episode`): only then is its outcome known, and every frame of the episode is written
+with the episode index, the filter mode and the outcome overlaid (the frames between an episode's
+end and the next one's start are left out). The file is an MPEG-4 Part 2 ``.mp4`` (fourcc
+``mp4v``: the encoder this opencv-python-headless build has; ``avc1``/H.264 is not in it), at the
+given rate, frames scaled up to at least :data:`MIN_SIZE`. :func:`read_video` decodes a written
+file (the tests check it), :func:`read_frames` returns its frames.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +22,15 @@ import numpy.typing as npt
 
 from we_bringup.errors import BringupError
 
-__all__ = ["FOURCC", "MIN_SIZE", "EpisodeVideo", "VideoInfo", "overlay", "read_video"]
+__all__ = [
+    "FOURCC",
+    "MIN_SIZE",
+    "EpisodeVideo",
+    "VideoInfo",
+    "overlay",
+    "read_frames",
+    "read_video",
+]
 
 Frame = npt.NDArray[np.uint8]
 FOURCC = "mp4v"
@@ -125,23 +136,42 @@ class EpisodeVideo:
             self._writer = None
 
 
-def read_video(path: Path) -> VideoInfo:
-    """Decode every frame of the video at ``path``; :class:`BringupError` if it cannot."""
+def _capture(path: Path):
     import cv2
 
     capture = cv2.VideoCapture(str(path))
     if not capture.isOpened():
+        capture.release()
         raise BringupError(f"OpenCV cannot open the video {str(path)!r}")
+    return capture
+
+
+def _decoded(capture) -> Iterator[Frame]:
     try:
-        fps = float(capture.get(cv2.CAP_PROP_FPS))
-        count, size = 0, (0, 0)
         while True:
             ok, frame = capture.read()
             if not ok:
-                break
-            count, size = count + 1, (frame.shape[1], frame.shape[0])
+                return
+            yield frame
     finally:
         capture.release()
+
+
+def read_frames(path: Path) -> list[Frame]:
+    """Every decodable frame (BGR) of the video at ``path``; :class:`BringupError` if OpenCV
+    cannot open it."""
+    return list(_decoded(_capture(path)))
+
+
+def read_video(path: Path) -> VideoInfo:
+    """Decode every frame of the video at ``path``; :class:`BringupError` if it cannot."""
+    import cv2
+
+    capture = _capture(path)
+    fps = float(capture.get(cv2.CAP_PROP_FPS))
+    count, size = 0, (0, 0)
+    for frame in _decoded(capture):
+        count, size = count + 1, (frame.shape[1], frame.shape[0])
     if count == 0:
         raise BringupError(f"the video {str(path)!r} has no decodable frame")
     return VideoInfo(count, size, fps)

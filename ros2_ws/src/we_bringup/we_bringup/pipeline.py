@@ -37,6 +37,7 @@ from we_bringup.errors import BringupError
 __all__ = [
     "ARGUMENTS",
     "COMMON_NODE_ARGUMENTS",
+    "LIVE_SCENE_CAMERA",
     "MODEL_PIPELINE",
     "NAMESPACE",
     "NODES",
@@ -332,9 +333,12 @@ COMMON_NODE_ARGUMENTS = ("namespace", "params_file")
 
 _SIM_TIME = ArgumentBinding("use_sim_time", "use_sim_time", "bool")
 
-# sim_robot's scene camera as the episode video needs it (OpenCV's mp4 of we_pipeline: 320x240
-# or more, 10 fps or more); the node's own defaults (160x120 at 5 Hz) stay for other users.
-SCENE_CAMERA: Mapping[str, ParameterValue] = MappingProxyType(
+# sim_robot's scene camera is off in the pipeline: one 320x240 frame costs about 58 ms of
+# sim_robot's CPU, which keeps the simulation from real time on 2 cores, so we_pipeline renders
+# the episode video from the bag after the run (we_bringup.episode_render). LIVE_SCENE_CAMERA is
+# the camera of `we_pipeline --live-camera` (the video's 320x240 at 10 Hz, live).
+SCENE_CAMERA: Mapping[str, ParameterValue] = MappingProxyType({"camera_rate_hz": 0.0})
+LIVE_SCENE_CAMERA: Mapping[str, ParameterValue] = MappingProxyType(
     {"camera_rate_hz": 10.0, "camera_width": 320, "camera_height": 240}
 )
 

@@ -5,7 +5,8 @@ Usage::
     we_pipeline [--operator {model,hand}] [--episodes N] [--duration S] [--mode MODE]
                 [--seed S] [--out DIR] [--overwrite] [--video PATH | --camera INDEX]
                 [--hands DIR] [--no-loop] [--gui] [--clock {sim,wall}]
-                [--param NODE:NAME:=VALUE] [--no-record] [--no-scene-video] [--no-isolate]
+                [--param NODE:NAME:=VALUE] [--no-record] [--no-scene-video] [--live-camera]
+                [--no-isolate]
     we_pipeline --summarize BAG
 
 It starts the nodes of the operator's pipeline (:data:`we_bringup.pipeline.OPERATORS`: ``model``,
@@ -20,7 +21,9 @@ then it stops the processes (:meth:`ProcessGroup.stop`: SIGINT, SIGTERM to what 
 later, SIGKILL 5 s after that, each escalation printed), checks every exit status and prints the
 summary of the bag (:mod:`we_bringup.summary`). Files, under ``--out`` (default
 ``out/pipeline``): ``bag/`` (rosbag2, mcap), ``logs/<process>.log`` (each process's stdout and
-stderr), ``episodes.mp4`` (sim_robot's camera, :mod:`we_bringup.episode_video`),
+stderr), ``episodes.mp4`` (the ended episodes rendered from the bag after the run with
+sim_robot's scene and camera, :mod:`we_bringup.episode_render`; ``--live-camera``: from
+sim_robot's live camera, which costs the simulation real time),
 ``plots/episode_<n>.png`` (:mod:`we_bringup.episode_plot`), ``hand.avi`` (the generated hand
 video) and ``summary.json`` (its ``episodes``: outcome, duration, Eq. 7, Eq. 8 of each).
 
@@ -71,6 +74,7 @@ from typing import IO
 
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
+    LIVE_SCENE_CAMERA,
     OPERATORS,
     RECORDER,
     RESET_ORDER,
@@ -463,7 +467,8 @@ class RunOptions:
     video_seconds: float = 4.0
     episodes: int | None = None  # stop after this many episodes ended (None: no such bound)
     seed: int | None = None  # the first episode's seed of sim_robot, robot_policy, sim_operator
-    scene_video: bool = True  # write episodes.mp4 from sim_robot's camera
+    scene_video: bool = True  # write episodes.mp4 (rendered from the bag after the run)
+    live_camera: bool = False  # episodes.mp4 from sim_robot's camera during the run instead
     plots: bool = True  # draw plots/episode_<k>.png from the bag
 
     @property
@@ -570,6 +575,7 @@ def prepare(
             arguments,
             namespace=pipeline.namespace,
             extra_parameters={
+                **(LIVE_SCENE_CAMERA if options.live_camera and node.label == "sim_robot" else {}),
                 **seeded.get(node.label, {}),
                 **options.parameters.get(node.label, {}),
             },
@@ -688,8 +694,9 @@ def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -
     scene_video = prepared.out / "episodes.mp4" if options.scene_video else None
     if scene_video is not None and scene_video.exists():
         scene_video.unlink()
+    live_video = scene_video if options.live_camera else None
     supervisor = EpisodeSupervisor(
-        pipeline.namespace, prepared.env, mode=options.mode, video=scene_video
+        pipeline.namespace, prepared.env, mode=options.mode, video=live_video
     )
     labels = ", ".join(c.label for c in prepared.commands)
     print(f"{PROG}: starting {labels}; logs in {prepared.log_dir}")
@@ -738,11 +745,14 @@ def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -
         )
     status = 1 if failed or watch.died or watch.error else 0
     outputs: dict[str, object] = {}
-    if supervisor.video is not None and supervisor.video.frames_written:
-        outputs["video"] = str(supervisor.video.path)
+    video = supervisor.video
+    if scene_video is not None and video is None:
+        video = _render(prepared.bag, scene_video, options.mode, pipeline.namespace)
+    if video is not None and video.frames_written:
+        outputs["video"] = str(video.path)
         print(
-            f"{PROG}: video of {supervisor.video.episodes_written} episode(s), "
-            f"{supervisor.video.frames_written} frames: {supervisor.video.path}"
+            f"{PROG}: video of {video.episodes_written} episode(s), "
+            f"{video.frames_written} frames: {video.path}"
         )
     if prepared.bag is not None:
         if options.plots and watch.records:
@@ -764,6 +774,21 @@ def _status_text(code: int) -> str:
     if code < 0:
         return f"killed by {signal.Signals(-code).name}"
     return f"exit status {code}"
+
+
+def _render(bag: Path | None, path: Path, mode: str, namespace: str):
+    """The episodes' video rendered from ``bag`` (an EpisodeVideo), or None with a warning."""
+    if bag is None:
+        print(f"{PROG}: warning: no episodes.mp4 without a bag (--no-record)", file=sys.stderr)
+        return None
+    from we_bringup.episode_render import render_episodes
+
+    print(f"{PROG}: rendering the episodes' video from the bag", flush=True)
+    try:
+        return render_episodes(bag, path, mode, namespace)
+    except BringupError as err:
+        print(f"{PROG}: warning: no episode video: {err}", file=sys.stderr)
+        return None
 
 
 def _plot(bag: Path, folder: Path, namespace: str) -> list[str]:
@@ -956,7 +981,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--no-scene-video",
         dest="scene_video",
         action="store_false",
-        help="no episodes.mp4 from sim_robot's camera",
+        help="no episodes.mp4 (by default rendered from the bag after the run)",
+    )
+    parser.add_argument(
+        "--live-camera",
+        action="store_true",
+        help="episodes.mp4 from sim_robot's camera during the run (320x240 at 10 Hz; costs "
+        "the simulation real time on a small machine) instead of from the bag",
     )
     parser.add_argument(
         "--no-isolate",
@@ -1053,6 +1084,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         episodes=args.episodes,
         seed=args.seed,
         scene_video=args.scene_video,
+        live_camera=args.live_camera,
     )
 
 
