@@ -1,10 +1,11 @@
-"""The episode video: an mp4 OpenCV decodes, at least 320x240, frames of ended episodes only."""
+"""The episode video's writer: an mp4 OpenCV decodes, at least 320x240, frames of ended
+episodes only (the video rendered from a bag: test_episode_render.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from we_bringup.episode_video import MIN_SIZE, EpisodeVideo, overlay, read_video
+from we_bringup.episode_video import MIN_SIZE, EpisodeVideo, overlay, read_frames, read_video
 from we_bringup.errors import BringupError
 
 
@@ -50,3 +51,19 @@ def test_a_file_that_is_not_a_video_does_not_decode(tmp_path):
     bad.write_bytes(b"not a video at all" * 100)
     with pytest.raises(BringupError, match="bad.mp4"):
         read_video(bad)
+
+
+def test_read_frames_returns_every_frame_at_the_written_size(tmp_path):
+    video = EpisodeVideo(tmp_path / "v.mp4", 10.0, "we")
+    for frame in frames(7, size=(240, 320)):
+        video.add(frame)
+    video.end_episode(0, "success", 0.7)
+    video.close()
+    decoded = read_frames(tmp_path / "v.mp4")
+    assert len(decoded) == 7
+    assert {f.shape for f in decoded} == {(240, 320, 3)}
+
+
+def test_read_frames_names_a_file_it_cannot_open(tmp_path):
+    with pytest.raises(BringupError, match="missing.mp4"):
+        read_frames(tmp_path / "missing.mp4")
