@@ -63,7 +63,9 @@ print(json.dumps(statuses), flush=True)
 PARALLEL = 10  # node processes per round
 ROUNDS = 5  # PARALLEL * ROUNDS = 50 SIGINTs
 STARTUP_BOUND_S = 60.0  # all of a round's nodes answering a ping (a loaded 2-core machine)
-EXIT_BOUND_S = CLEANUP_TIMEOUT_S + 10.0  # after the signal: the watchdog's bound, plus margin
+# After the signal, for a round's processes to be gone. A hung cleanup shows as the watchdog's
+# "did not finish" line (CLEANUP_TIMEOUT_S), checked below; this bound only keeps the test finite.
+EXIT_BOUND_S = CLEANUP_TIMEOUT_S + 55.0
 
 
 class Traffic:
@@ -151,10 +153,12 @@ def _wait(predicate, bound_s: float) -> bool:
     return True
 
 
-def _signal_during_traffic(make_node, rclpy_executor, tmp_path, rounds: int, second: bool):
-    """``rounds`` rounds of PARALLEL node processes signalled while messages flow: per process,
-    its exit status (None: it outlived its bound and was killed) and its stderr."""
-    namespaces = [f"sigint_{os.getpid()}_{k}" for k in range(PARALLEL)]
+def _signal_during_traffic(
+    make_node, rclpy_executor, tmp_path, rounds: int, parallel: int, second: bool
+):
+    """``rounds`` rounds of ``parallel`` node processes signalled while messages flow: per
+    process, its exit status (None: it outlived its bound and was killed) and its stderr."""
+    namespaces = [f"sigint_{os.getpid()}_{k}" for k in range(parallel)]
     traffic = Traffic(make_node, rclpy_executor, namespaces)
     rng = random.Random(20261222)
     outcomes: list[tuple[int | None, str]] = []
@@ -186,7 +190,9 @@ def _signal_during_traffic(make_node, rclpy_executor, tmp_path, rounds: int, sec
 def test_fifty_sigints_during_traffic_all_exit_0_without_hanging(
     make_node, rclpy_executor, tmp_path
 ):
-    outcomes = _signal_during_traffic(make_node, rclpy_executor, tmp_path, ROUNDS, second=False)
+    outcomes = _signal_during_traffic(
+        make_node, rclpy_executor, tmp_path, ROUNDS, PARALLEL, second=False
+    )
     assert len(outcomes) == 50
     failed = [(status, err[-2000:]) for status, err in outcomes if status != 0]
     assert not failed, failed
@@ -194,8 +200,8 @@ def test_fifty_sigints_during_traffic_all_exit_0_without_hanging(
 
 
 def test_a_second_signal_during_the_cleanup_changes_nothing(make_node, rclpy_executor, tmp_path):
-    outcomes = _signal_during_traffic(make_node, rclpy_executor, tmp_path, 1, second=True)
-    assert len(outcomes) == PARALLEL
+    outcomes = _signal_during_traffic(make_node, rclpy_executor, tmp_path, 1, 10, second=True)
+    assert len(outcomes) == 10
     failed = [(status, err[-2000:]) for status, err in outcomes if status != 0]
     assert not failed, failed  # before the fix: KeyboardInterrupt out of destroy_node, status -2
     assert not [err for _, err in outcomes if "Traceback" in err]
