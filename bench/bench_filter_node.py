@@ -236,25 +236,8 @@ GOAL_CPU_PERCENT = 10.0
 EXIT_BOUND_S = 10.0
 STARTUP_BOUND_S = 90.0
 
-# A plain rclpy relay, the floor any Python node here sets: one subscription (sensor-data QoS, as
-# the filter's inputs), one publisher (depth 10, as the filter's output), rclpy.spin.
-RELAY = """
-import rclpy
-from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException
-from rclpy.qos import qos_profile_sensor_data
-rclpy.init()
-node = rclpy.create_node("relay")
-pub = node.create_publisher(TwistStamped, "filtered_twist", 10)
-node.create_subscription(TwistStamped, "human_twist", pub.publish, qos_profile_sensor_data)
-try:
-    rclpy.spin(node)
-except (KeyboardInterrupt, ExternalShutdownException):
-    pass
-finally:
-    node.destroy_node()
-    rclpy.try_shutdown()
-"""
+# The plain rclpy relay beside the filter (bench/plain_relay.py), the floor of a Python node.
+RELAY = Path(__file__).with_name("plain_relay.py")
 
 # we_filter_node spun by another executor (argv[1]: its kind; the rest: the node's --ros-args).
 LAUNCHER = """
@@ -453,7 +436,7 @@ def bench_processes(quick: bool, log_dir: Path) -> bool:
         "filter": NodeProcess("filter", filter_argv("/bench_filter"), log_dir),
         "relay": NodeProcess(
             "relay",
-            [sys.executable, "-c", RELAY, "--ros-args", "-r", "__ns:=/bench_relay"],
+            [sys.executable, str(RELAY), "--ros-args", "-r", "__ns:=/bench_relay"],
             log_dir,
         ),
     }

@@ -124,26 +124,9 @@ class Probe:
 
 # ---------------------------------------------------------------------- one node in the path
 
-# A node that only forwards human_twist to filtered_twist, spun like every node of the pipeline
-# (SingleThreadedExecutor): the floor that rclpy and Fast DDS set for one node in the path.
-RELAY_SCRIPT = """
-import rclpy
-from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
-rclpy.init()
-node = Node("relay", namespace="NAMESPACE")
-pub = node.create_publisher(TwistStamped, "filtered_twist", 10)
-node.create_subscription(TwistStamped, "human_twist", pub.publish, qos_profile_sensor_data)
-try:
-    rclpy.spin(node)
-except (KeyboardInterrupt, ExternalShutdownException):
-    pass
-finally:
-    node.destroy_node()
-    rclpy.try_shutdown()
-""".replace("NAMESPACE", NAMESPACE)
+# A node that only forwards human_twist to filtered_twist (bench/plain_relay.py), spun like every
+# node of the pipeline: the floor that rclpy and Fast DDS set for one node in the path.
+RELAY_SCRIPT = Path(__file__).with_name("plain_relay.py")
 
 
 def twist(vec: np.ndarray, stamp: int) -> TwistStamped:
@@ -166,7 +149,7 @@ def filter_command() -> ProcessCommand:
 
 
 def relay_command() -> ProcessCommand:
-    argv = (sys.executable, "-c", RELAY_SCRIPT)
+    argv = (sys.executable, str(RELAY_SCRIPT), "--ros-args", "-r", f"__ns:={NAMESPACE}")
     return ProcessCommand("relay", "bench", "relay", argv, (), {})
 
 
