@@ -53,12 +53,20 @@ OUTPUTS = {
     f"{NS}/filter_debug": FLOAT64_MULTI_ARRAY,
     "/diagnostics": DIAGNOSTIC_ARRAY,
 }
-# Limits wide enough, and the rate limiter off, so that nothing hides the filter's own output; the
-# frame explicit (the default frame_id is empty: the first frame seen).
-WIDE = ["-p", "max_linear:=10.0", "-p", "max_angular:=20.0", "-p", "max_gripper:=1.0",
+# Limits wide enough, and the rate limiter off, so that nothing hides the filter's own output (the
+# fixtures move below 0.3 m/s and 0.5 rad/s; the limits are the top of the parameters' ranges, and
+# the tests check that the clamp never acted); the frame explicit (the default frame_id is empty:
+# the first frame seen).
+WIDE = ["-p", "max_linear:=3.0", "-p", "max_angular:=6.0", "-p", "max_gripper:=1.0",
         "-p", "max_linear_accel:=0.0", "-p", "max_angular_accel:=0.0",
         "-p", "frame_id:=panda_link0"]  # fmt: skip
 TIMEOUT_NS = NS_PER_S // 5  # human_timeout_s default 0.2
+# Continuous output (issue 18): after max_output_gap_s (default 0.05 s) without an output the
+# command is repeated, freshly stamped; the final zero of a stop goes out on three consecutive
+# ticks of the 10 ms watchdog (the first of them the stop's own zero), then the channel is silent.
+GAP_NS = NS_PER_S // 20
+TICK_NS = NS_PER_S // 100
+FINAL_ZEROS = 3
 NOMINAL = [f for f in fixtures.FIXTURES if f.name in ("nominal_mcap", "nominal_sqlite3")]
 ACCEPTED = [f for f in fixtures.FIXTURES if not f.refused]
 
@@ -92,20 +100,28 @@ class _Channel:
         self.active = False
 
     def deadman(self, outputs, until):
-        """The zero the watchdog sends once the human input is TIMEOUT_NS old (before ``until``)."""
+        """The zero the watchdog sends once the human input is TIMEOUT_NS old (before ``until``);
+        after a stop's zero (a stale robot input) the dead-man commits without another zero."""
         if self.active and until - self.human_time >= TIMEOUT_NS:
-            outputs.append((self.human_time + TIMEOUT_NS, self.zero))
+            if outputs and outputs[-1][2] == "step":
+                outputs.append((self.human_time + TIMEOUT_NS, self.zero, "stop"))
             self.filter.reset()
             self.active = False
 
 
 def expected_outputs(bag, mode):
-    """What the node must publish, from the core filters stepped on the recorded inputs.
+    """The outputs that answer an input, from the core filters stepped on the recorded inputs:
+    ``(time, command, kind)`` per channel, kind ``"step"`` (a filter step) or ``"stop"`` (a
+    stop's zero); and the debug records.
 
     One filter step per human input with the latest robot input (twist and gripper separately);
     zero (and a filter reset) when the robot input is TIMEOUT_NS old; a human input that is not
     finite, in another frame or out of order is skipped; the dead-man zero TIMEOUT_NS after the
-    last human input of a burst.
+    last human input of a burst. The repeats and final zeros between them are
+    :func:`check_channel`'s. c0 (Eq. 6) is the command sent: with the clamp and the limiter
+    inactive (the tests check the counters) a step sends the filter's own output and a repeat
+    the same again, and every stop resets the filter, so the core filter's own c0 is the
+    command sent.
     """
     twist, grip = _Channel(mode, 6, np.zeros(6)), _Channel(mode, 1, 0.0)
     twists, grips, debug = [], [], []
@@ -134,20 +150,20 @@ def expected_outputs(bag, mode):
             twist.active = True
             if t - twist.robot_time >= TIMEOUT_NS:
                 twist.filter.reset()
-                twists.append((t, np.zeros(6)))
+                twists.append((t, np.zeros(6), "stop"))
                 continue
             res = twist.filter.step(plain.twist, twist.robot)
-            twists.append((t, res.u_con))
+            twists.append((t, res.u_con, "step"))
             debug.append((t, "vx,vy,vz,wx,wy,wz", res))
         else:
             grip.last_human_stamp = grip.human_time = t
             grip.active = True
             if t - grip.robot_time >= TIMEOUT_NS:
                 grip.filter.reset()
-                grips.append((t, 0.0))
+                grips.append((t, np.zeros(1), "stop"))
                 continue
             res = grip.filter.step([rec.msg.data], grip.robot)
-            grips.append((t, res.u_con[0]))
+            grips.append((t, res.u_con, "step"))
             debug.append((t, "g", res))
     end = 2**62
     twist.deadman(twists, end)
@@ -155,23 +171,59 @@ def expected_outputs(bag, mode):
     return twists, grips, debug
 
 
+def check_channel(outputs, answers):
+    """``outputs`` (``(log time, command)``, in order) are ``answers`` (:func:`expected_outputs`)
+    with, between an answer and the next one, what continuous output adds: after a filter step
+    the same command repeated every GAP_NS from the previous output while the next answer has
+    not come; after a stop's zero FINAL_ZEROS - 1 more zeros, each on a watchdog tick (at least
+    half a tick, at most a tick after the previous output), then silence. Returns how many
+    repeats and final zeros it found."""
+    added = {"repeat": 0, "zero": 0}
+    k = 0
+    for i, (t, command, kind) in enumerate(answers):
+        until = answers[i + 1][0] if i + 1 < len(answers) else None
+        assert k < len(outputs), f"the answer at {t} is missing"
+        assert outputs[k][0] == t, f"output {k}: expected the answer at {t}"
+        np.testing.assert_array_equal(outputs[k][1], command)
+        k += 1
+        if kind == "step":
+            while until is not None and outputs[k - 1][0] + GAP_NS < until:
+                assert k < len(outputs), f"a repeat after {outputs[k - 1][0]} is missing"
+                assert outputs[k][0] == outputs[k - 1][0] + GAP_NS  # a repeat, on time
+                np.testing.assert_array_equal(outputs[k][1], command)  # of the command sent
+                k, added["repeat"] = k + 1, added["repeat"] + 1
+        else:
+            for _ in range(FINAL_ZEROS - 1):
+                assert k < len(outputs), f"a final zero after the stop at {t} is missing"
+                dt = outputs[k][0] - outputs[k - 1][0]
+                assert TICK_NS // 2 <= dt <= TICK_NS  # the next tick
+                assert until is None or outputs[k][0] < until
+                assert not np.any(outputs[k][1])
+                k, added["zero"] = k + 1, added["zero"] + 1
+    assert k == len(outputs)  # then silent
+    return added
+
+
 @pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough"])
 @pytest.mark.parametrize("fixture", ACCEPTED, ids=lambda f: f.name)
-def test_every_output_message_matches_the_core_filter(bags, tmp_path, fixture, mode):
+def test_every_output_message_matches_the_core_filter(bags, tmp_path, capsys, fixture, mode):
     got = run(bags[fixture.name], tmp_path / "out", ros_params(fixture, mode))
+    counters = capsys.readouterr().out.rpartition("safety counters: ")[2]
+    assert "'clamped'" not in counters  # WIDE: nothing hides the filter's output
+    assert "'rate_limited'" not in counters
     twists, grips, debug = expected_outputs(bags[fixture.name], mode)
 
     out_twists = [r for r in got if r.topic.endswith("filtered_twist")]
-    assert len(out_twists) == len(twists)
-    for rec, (t, u_con) in zip(out_twists, twists, strict=True):
+    for rec in out_twists:
         plain = twist_from_twist_stamped(rec.msg)
-        assert rec.log_time_ns == t
-        assert plain.stamp_ns == t  # a fresh stamp from the (recorded) clock
+        assert plain.stamp_ns == rec.log_time_ns  # a fresh stamp from the (recorded) clock
         assert plain.frame_id == "panda_link0"
-        np.testing.assert_array_equal(plain.twist, u_con)
+    check_channel(
+        [(r.log_time_ns, twist_from_twist_stamped(r.msg).twist) for r in out_twists], twists
+    )
 
     out_grips = [r for r in got if r.topic.endswith("filtered_gripper")]
-    assert [(r.log_time_ns, r.msg.data) for r in out_grips] == grips
+    check_channel([(r.log_time_ns, np.array([r.msg.data])) for r in out_grips], grips)
 
     out_debug = [r for r in got if r.topic.endswith("filter_debug")]
     assert len(out_debug) == len(debug)
@@ -231,8 +283,27 @@ def test_faults_bag_drops_stops_and_resumes_where_the_faults_are(bags, tmp_path,
     assert all(not u.any() for u in in_robot_gap)  # stale robot: zero, never the human command
     pause_start, pause_end = fixtures.FAULT_HUMAN_GAP_S
     during_pause = [(t, u) for t, u in twists if pause_start < t < pause_end]
-    assert len(during_pause) == 1  # exactly one dead-man zero, then the node holds
-    assert not during_pause[0][1].any()
+    # The last command repeated every max_output_gap_s until the dead-man's deadline (the last
+    # human stamp + human_timeout_s), then its zero on FINAL_ZEROS consecutive ticks, then the
+    # node holds: nothing more.
+    last_human = [
+        r for r in read_bag(bags["faults"], INPUTS)
+        if r.topic.endswith("human_twist") and r.log_time_ns < t0 + pause_start * NS_PER_S
+    ][-1]  # fmt: skip
+    human_time = min(stamp_to_ns(last_human.msg.header.stamp), last_human.log_time_ns)
+    deadline = (human_time + TIMEOUT_NS - t0) / NS_PER_S
+    last_t, last_u = [(t, u) for t, u in twists if t < pause_start][-1]
+    assert last_t == (last_human.log_time_ns - t0) / NS_PER_S  # the last human step's command
+    gap = GAP_NS / NS_PER_S
+    expected_times = [last_t + k * gap for k in range(1, 10) if last_t + k * gap < deadline]
+    assert len(expected_times) == 3  # 0.2 s to the deadline, less a latency of under 0.05 s
+    repeats = [(t, u) for t, u in during_pause if t < deadline]
+    assert [t for t, _u in repeats] == pytest.approx(expected_times, abs=1e-9)
+    assert all(np.array_equal(u, last_u) for _t, u in repeats)
+    zeros = during_pause[len(repeats) :]
+    assert len(zeros) == FINAL_ZEROS
+    assert zeros[0][0] == pytest.approx(deadline, abs=1e-9)
+    assert all(not u.any() for _t, u in zeros)
     after = [u for t, u in twists if pause_end + 0.05 < t < pause_end + 0.5]
     assert after
     assert all(u.any() for u in after)  # resumed filtering
