@@ -9,7 +9,8 @@ about 0.15 m/s. It then runs MediaPipe in tracking mode over the frames, as the 
 reports the share of frames with a hand (:attr:`HandVideo.tracked_fraction`).
 
 Without photographs (or when MediaPipe finds no hand in them) it writes frames without a hand,
-and says so on stderr: the tracker then publishes zero twists, which the filter still filters.
+and says so on stderr: the tracker then tracks no hand and publishes no twist (only
+``hand_tracked`` false), so the arm does not move.
 """
 
 from __future__ import annotations
@@ -218,8 +219,8 @@ def make_hand_video(
         reason = f"MediaPipe finds no hand in the photographs of {str(folder)!r}"
     if found is None:
         print(
-            f"warning: {reason}; the video has no hand, so the hand tracker will publish zero "
-            "twists only (pass --hands DIR or --video PATH for a real hand)",
+            f"warning: {reason}; the video has no hand, so the hand tracker will track no hand "
+            "and send no twist (pass --hands DIR or --video PATH for a real hand)",
             file=sys.stderr,
         )
         frames = list(synthetic_frames(count, size))
