@@ -42,6 +42,7 @@ from we_filter.factory import make_filter
 from we_filter.limiter import RateLimits
 from we_filter.messages import twist_from_twist_stamped
 from we_filter.parameters import FilterSessionConfig
+from we_filter.previous_command import set_previous_command
 from we_filter.session import WATCHDOG_PERIOD_S
 from we_filter.stamped import StampedTwist, stamp_to_ns
 
@@ -62,6 +63,22 @@ OUTPUTS = {
 PANDA = ["--ros-args", "-p", "frame_id:=panda_link0"]
 LIMITER_OFF = ["-p", "max_linear_accel:=0.0", "-p", "max_angular_accel:=0.0"]
 DEFAULT_LIMITS = RateLimits(5.0, 10.0)  # max_linear_accel, max_angular_accel
+# Continuous output (issue 18): after max_output_gap_s (default 0.05 s) without an output the last
+# command goes out again, freshly stamped; a stop's zero goes out on three consecutive ticks of
+# the watchdog, then the channel is silent.
+GAP = 50 * MS
+TICK = round(WATCHDOG_PERIOD_S * S)
+FINAL_ZEROS = 3
+
+
+def repeats(last_ns, until_ns):
+    """When the command sent at ``last_ns`` is repeated: every GAP after it, before ``until_ns``."""
+    return list(range(last_ns + GAP, until_ns, GAP))
+
+
+def final_zeros(first_ns):
+    """A stop's zero at ``first_ns`` and on the next ticks."""
+    return [first_ns + k * TICK for k in range(FINAL_ZEROS)]
 
 
 def early_stop_ns(deadline_ns: int, command) -> int:
@@ -209,14 +226,22 @@ def test_replay_ends_with_the_deadman_zero_after_the_last_human_input(tmp_path, 
     extra = [] if limiter == "on" else ["--ros-args", *LIMITER_OFF]
     replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *extra]))
     twists = [r for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]
-    assert len(twists) == 11
-    deadline = T0 + 5 * MS + 9 * 33 * MS - MS + 200 * MS  # the last human stamp + timeout
-    last_command = twist_from_twist_stamped(twists[-2].msg).twist
+    steps = [T0 + 5 * MS + k * 33 * MS for k in range(10)]
+    deadline = steps[-1] - MS + 200 * MS  # the last human stamp + timeout
+    last_command = twist_from_twist_stamped(twists[len(steps) - 1].msg).twist
     # With the limiter the stop ends by the deadline (here in one step: the command is within
-    # a * MAX_STEP_S of zero); without it the zero comes at the deadline.
-    expected = early_stop_ns(deadline, last_command) if limiter == "on" else deadline
-    assert twists[-1].log_time_ns == expected <= deadline
-    np.testing.assert_array_equal(twist_from_twist_stamped(twists[-1].msg).twist, np.zeros(6))
+    # a * dt of zero, dt since its last repeat); without it the zero comes at the deadline.
+    stop = early_stop_ns(deadline, last_command) if limiter == "on" else deadline
+    # One output per human input, the last command repeated until the stop, the stop's zeros.
+    expected = [*steps, *repeats(steps[-1], stop), *final_zeros(stop)]
+    assert [r.log_time_ns for r in twists] == expected
+    assert len(expected) == 10 + 3 + 3
+    assert stop <= deadline  # the zero by the deadline (its repeats are zeros too)
+    vecs = [twist_from_twist_stamped(r.msg).twist for r in twists]
+    for vec in vecs[len(steps) : -FINAL_ZEROS]:
+        np.testing.assert_array_equal(vec, last_command)
+    for vec in vecs[-FINAL_ZEROS:]:
+        np.testing.assert_array_equal(vec, np.zeros(6))
 
 
 @pytest.mark.parametrize("limiter", ["on", "off"])
@@ -226,26 +251,39 @@ def test_replay_publishes_the_deadman_zero_during_a_pause(tmp_path, limiter):
     replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *extra]))
     twists = [twist_from_twist_stamped(r.msg) for r in outputs(tmp_path / "out")
               if r.topic == "/teleop/filtered_twist"]  # fmt: skip
+    times = [t.stamp_ns for t in twists]
     zeros = [t.stamp_ns for t in twists if not t.twist.any()]
-    # Steps at 5, 305, 605, 905 ms, each followed by a dead-man zero 200 ms after its stamp; the
-    # robot stream ends at 150 ms, so the steps at 605 and 905 ms publish zero (stale robot) and
-    # the dead-man after each of them one more zero at its deadline.
-    deadman = [T0 + 4 * MS + k * 300 * MS + 200 * MS for k in range(4)]
+    # Steps at 5, 305, 605, 905 ms, each followed by the dead-man 200 ms after its stamp; the
+    # robot stream ends at 150 ms, so the steps at 605 and 905 ms publish zero (stale robot, on
+    # three ticks), and the dead-man after them commits without another zero (already sent).
+    # While a command is out it is repeated every max_output_gap_s until its stop.
+    steps = [T0 + 5 * MS + k * 300 * MS for k in range(4)]
+    deadman = [t - MS + 200 * MS for t in steps]
+    stale = [*final_zeros(steps[2]), *final_zeros(steps[3])]
     if limiter == "off":
-        assert len(twists) == 8
-        assert zeros == sorted([*deadman, T0 + 605 * MS, T0 + 905 * MS])
+        # Without the limiter the robot's deadline stops nothing before the next human step:
+        # the step at 305 ms is repeated until its dead-man zero.
+        assert times == [steps[0], *repeats(steps[0], deadman[0]), *final_zeros(deadman[0]),
+                         steps[1], *repeats(steps[1], deadman[1]), *final_zeros(deadman[1]),
+                         *stale]  # fmt: skip
+        assert zeros == [*final_zeros(deadman[0]), *final_zeros(deadman[1]), *stale]
         return
     # With the limiter a stop from a moving command ends by the first input deadline: the
-    # human one for the step at 5 ms (in one step), the robot's (150 + 200 ms) for the step at
-    # 305 ms (in two ticks); the stale-robot zeros and the later dead-man zeros stay.
-    assert len(twists) == 9
+    # human one for the step at 5 ms (after its repeats), the robot's (150 + 200 ms) for the
+    # step at 305 ms; each ramp takes two ticks (the time since the previous output, a repeat
+    # or the step, lets the first ramp step only part of the way), then the zero on two more.
     robot_deadline = T0 + 350 * MS
-    assert twists[1].stamp_ns == early_stop_ns(deadman[0], twists[0].twist)
-    assert twists[3].stamp_ns == early_stop_ns(robot_deadline, twists[2].twist)
-    assert twists[3].twist.any()
-    assert twists[4].stamp_ns == twists[3].stamp_ns + 10 * MS <= robot_deadline
-    assert zeros == [twists[1].stamp_ns, twists[4].stamp_ns, T0 + 605 * MS, deadman[2],
-                     T0 + 905 * MS, deadman[3]]  # fmt: skip
+    stop_0 = early_stop_ns(deadman[0], twists[0].twist)
+    stop_1 = early_stop_ns(robot_deadline, twists[8].twist)
+    assert times == [steps[0], *repeats(steps[0], stop_0), stop_0, *final_zeros(stop_0 + TICK),
+                     steps[1], stop_1, *final_zeros(stop_1 + TICK), *stale]  # fmt: skip
+    assert zeros == [*final_zeros(stop_0 + TICK), *final_zeros(stop_1 + TICK), *stale]
+    for k in (1, 2, 3):  # the repeats of the step at 5 ms
+        np.testing.assert_array_equal(twists[k].twist, twists[0].twist)
+    for ramp, command in ((twists[4], twists[0].twist), (twists[9], twists[8].twist)):
+        assert 0 < np.linalg.norm(ramp.twist) < np.linalg.norm(command)
+    assert final_zeros(stop_0 + TICK)[-1] <= deadman[0]
+    assert final_zeros(stop_1 + TICK)[-1] <= robot_deadline
 
 
 def test_replay_writes_diagnostics_every_second_of_recorded_time(tmp_path):
@@ -272,7 +310,7 @@ def test_replay_follows_namespace_and_remaps(tmp_path):
          "-r", "filtered_twist:=/servo_node/delta_twist_cmds"]
     )  # fmt: skip
     result = replay(opts)
-    assert result.written["/servo_node/delta_twist_cmds"] == 11
+    assert result.written["/servo_node/delta_twist_cmds"] == 10 + 3 + 3  # steps, repeats, zeros
     assert result.written["/arm/filter_debug"] == 10
 
 
@@ -357,10 +395,21 @@ def test_float64_gripper_topics_are_filtered(tmp_path):
     opts = parse_args([str(tmp_path / "in"), str(tmp_path / "out"), "--ros-args", "-p",
                        "mode:=mda"])  # fmt: skip
     replay(opts)
-    grip = [r.msg.data for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_gripper"]
+    grip = [(r.log_time_ns, r.msg.data) for r in outputs(tmp_path / "out")
+            if r.topic == "/teleop/filtered_gripper"]  # fmt: skip
     ref = make_filter("mda", dof=1)
-    expected = [ref.step([0.03], [0.02]).u_con[0], ref.step([-0.01], [0.02]).u_con[0], 0.0]
-    assert grip == expected
+    steps = [ref.step([0.03], [0.02]).u_con[0], ref.step([-0.01], [0.02]).u_con[0]]
+    # The second command repeated until the dead-man (200 ms after it), whose zero goes out on
+    # three ticks.
+    deadman = T0 + 2 * MS + 200 * MS
+    again = repeats(T0 + 2 * MS, deadman)
+    assert grip == [
+        (T0 + MS, steps[0]),
+        (T0 + 2 * MS, steps[1]),
+        *((t, steps[1]) for t in again),
+        *((t, 0.0) for t in final_zeros(deadman)),
+    ]
+    assert len(again) == 3
 
 
 def test_replay_accepts_a_parameter_file_setting_every_parameter(tmp_path):
@@ -374,7 +423,7 @@ def test_replay_accepts_a_parameter_file_setting_every_parameter(tmp_path):
          "-p", "mode:=passthrough"]
     )  # fmt: skip
     assert opts.parameters["max_linear"] == 0.5
-    assert replay(opts).written["/teleop/filtered_twist"] == 11
+    assert replay(opts).written["/teleop/filtered_twist"] == 10 + 3 + 3  # steps, repeats, zeros
 
 
 # ---------------------------------------------------------------- nothing filtered (exit 3)
@@ -475,12 +524,20 @@ def test_the_diagnostics_of_a_we_numeric_replay_carry_the_solver_counts(tmp_path
     result = replay(opts)
     (diag,) = (r for r in outputs(tmp_path / "out") if r.topic == "/diagnostics")
     values = {kv.key: kv.value for kv in diag.msg.status[0].values}
+    # Eq. 6's c0 is the command sent (issue 18): here the limiter holds some steps back, and the
+    # watchdog's catch-up steps send commands of their own.
+    sent = [(r.log_time_ns, twist_from_twist_stamped(r.msg).twist)
+            for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]  # fmt: skip
+    assert result.counters["rate_limited"] > 0
     ref = make_filter("we_numeric", dof=6)
     at_report = None
     for k in range(40):
         t = T0 + 5 * MS + k * 33 * MS
         if t > T0 + S and at_report is None:
             at_report = ref.stats  # the report at 1 s counts the steps before it
+        before = [u for when, u in sent if when < t]
+        if before:
+            set_previous_command(ref, before[-1])
         ref.step(H * (1 - k / 20), R * (1 + (t - T0) // (10 * MS) / 40))
     keys = ("numeric_solved", "numeric_converged", "numeric_returned_x0", "numeric_violated")
     s = at_report
@@ -754,16 +811,24 @@ def test_replay_ends_a_fast_motion_with_the_limiters_stop_ramp_by_the_deadline(t
     twists = [r for r in outputs(tmp_path / "out") if r.topic == "/teleop/filtered_twist"]
     vecs = [twist_from_twist_stamped(r.msg).twist for r in twists]
     times = [r.log_time_ns for r in twists]
-    last = times.index(T0 + MS + 150 * MS)  # the last human step (catch-up ticks come between)
+    # The last human step (catch-up ticks come between the steps; a repeat due at the step's
+    # time goes out just before it).
+    step_t = T0 + MS + 150 * MS
+    last = len(times) - 1 - times[::-1].index(step_t)
     np.testing.assert_array_equal(vecs[last], fast)
-    stop = T0 + MS + 150 * MS + 200 * MS  # the dead-man deadline of the last human input
-    first = last + 1
-    assert times[first] == early_stop_ns(stop, fast) == stop - 110 * MS  # ramp bound 0.1 s + tick
+    stop = step_t + 200 * MS  # the dead-man deadline of the last human input
+    begin = early_stop_ns(stop, fast)
+    assert begin == stop - 110 * MS  # ramp bound 0.1 s + tick
+    again = repeats(step_t, begin)  # the full-speed command repeated until the ramp begins
+    first = last + 1 + len(again)
+    assert times[last + 1 : first] == again == [step_t + GAP]
+    assert times[first] == begin
     assert np.diff(times[first:]).tolist() == [10 * MS] * (len(times) - first - 1)  # a step a tick
     norms = [np.linalg.norm(v[:3]) for v in vecs[last:]]
     assert norms == sorted(norms, reverse=True)
-    np.testing.assert_array_equal(vecs[-1], np.zeros(6))
-    assert all(v.any() for v in vecs[:-1])
+    for vec in vecs[-FINAL_ZEROS:]:  # the zero on three ticks
+        np.testing.assert_array_equal(vec, np.zeros(6))
+    assert all(v.any() for v in vecs[:-FINAL_ZEROS])
     assert times[-1] <= stop  # zero by the deadline; the dead-man then holds without a twist
 
 
