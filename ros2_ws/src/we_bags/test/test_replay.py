@@ -920,3 +920,59 @@ def test_bad_ros_arguments_end_as_the_node_ends_with_the_same_line_and_status(
         assert last_line(tool.stderr).startswith("[FATAL] [")
         assert "] [teleop.we_filter]: refusing to start: " in last_line(tool.stderr)
     assert not (tmp_path / "out").exists()
+
+
+# ---------------------------------------------------------------- operator presence
+
+
+def presence_bag(path, hand_tracked):
+    """Zero human twists every 33 ms from 5 ms and planner twists every 10 ms for 0.7 s, with
+    ``hand_tracked`` ``(log time, value)`` messages (none: a bag without the topic)."""
+    topics = {"/teleop/human_twist": TWIST_STAMPED, "/teleop/robot_twist": TWIST_STAMPED}
+    if hand_tracked:
+        topics["/teleop/hand_tracked"] = "std_msgs/msg/Bool"
+    bool_msg = TYPESTORE.types["std_msgs/msg/Bool"]
+    records = [(T0 + k * 10 * MS, "robot_twist", ts(T0 + k * 10 * MS, R)) for k in range(70)]
+    records += [(T0 + 5 * MS + k * 33 * MS, "human_twist", ts(T0 + 5 * MS + k * 33 * MS,
+                 np.zeros(6))) for k in range(21)]  # fmt: skip
+    records += [(t, "hand_tracked", bool_msg(data=value)) for t, value in hand_tracked]
+    records.sort(key=lambda r: r[0])
+    with BagWriter(path, topics) as bag:
+        for t, name, msg in records:
+            bag.write(f"/teleop/{name}", t, msg)
+    return path
+
+
+def test_a_recorded_hand_tracked_false_stops_every_mode_until_true_and_a_fresh_input(tmp_path):
+    # ocip_robot replaces a zero human twist by the planner's: only presence stops it.
+    args = ["--ros-args", "-p", "mode:=ocip_robot", *LIMITER_OFF]
+    lost, back = T0 + 200 * MS, T0 + 400 * MS
+    presence_bag(tmp_path / "in", [(T0, True), (lost, False), (back, True)])
+    result = replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *args]))
+    assert result.counters["presence_stops"] == 1
+    twists = [
+        (r.log_time_ns, twist_from_twist_stamped(r.msg).twist)
+        for r in outputs(tmp_path / "out")
+        if r.topic == "/teleop/filtered_twist"
+    ]
+    before = [u for t, u in twists if t < lost]
+    np.testing.assert_array_equal(before[-1], R)  # the planner's twist while present
+    # Absent: the dead-man's stop at once (one zero, limiter off, on three ticks), then nothing
+    # while the human twists go on; back: the next fresh human input moves the arm again.
+    absent = [(t, u) for t, u in twists if lost <= t <= back]
+    assert [t for t, _u in absent] == final_zeros(lost)
+    assert all(not u.any() for _t, u in absent)
+    first_back = next((t, u) for t, u in twists if t > back)
+    assert first_back[0] == T0 + 5 * MS + 12 * 33 * MS  # the first human input after 400 ms
+    np.testing.assert_array_equal(first_back[1], R)
+
+
+def test_a_bag_without_hand_tracked_replays_on_the_dead_man_alone(tmp_path):
+    presence_bag(tmp_path / "in", [])
+    args = ["--ros-args", "-p", "mode:=ocip_robot", *LIMITER_OFF]
+    result = replay(parse_args([str(tmp_path / "in"), str(tmp_path / "out"), *args]))
+    assert result.counters["presence_stops"] == 0
+    moving = [twist_from_twist_stamped(r.msg).twist for r in outputs(tmp_path / "out")
+              if r.topic == "/teleop/filtered_twist" and r.log_time_ns < T0 + 600 * MS]  # fmt: skip
+    assert len(moving) == 19  # one per human input
+    assert all(np.array_equal(u, R) for u in moving)

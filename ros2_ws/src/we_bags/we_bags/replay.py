@@ -5,11 +5,13 @@ Usage::
     we_filter_replay INPUT_BAG OUTPUT_BAG [--ros-args -p NAME:=VALUE ... -r FROM:=TO ...
                                             --params-file FILE]
 
-The recorded inputs (``human_twist``, ``robot_twist``, optional ``human_gripper`` and
-``robot_gripper`` in namespace ``/teleop``) go through :class:`~we_filter.session.FilterSession`
-in recorded order, with each message's recorded (receive) time as the node's clock. The node's
-timers run on that clock too: the dead-man watchdog fires at the exact deadline (the node's fires
-on its next 10 ms tick) and the diagnostics every second from the first message. After the last
+The recorded inputs (``human_twist``, ``robot_twist``, optional ``human_gripper``,
+``robot_gripper`` and ``hand_tracked`` (std_msgs/Bool, the operator's presence, to
+:meth:`~we_filter.session.FilterSession.on_hand_tracked` as in the node) in namespace
+``/teleop``) go through :class:`~we_filter.session.FilterSession` in recorded order, with each
+message's recorded (receive) time as the node's clock. The node's timers run on that clock too:
+the dead-man watchdog fires at the exact deadline (the node's fires on its next 10 ms tick) and
+the diagnostics every second from the first message. After the last
 message the clock runs on until the pending dead-man stop, so a recording that simply ends still
 finishes with the zero command the node would send.
 
@@ -73,6 +75,7 @@ from we_common.interfaces import (
     FILTER_DEBUG,
     FILTERED_GRIPPER,
     FILTERED_TWIST,
+    HAND_TRACKED,
     HUMAN_GRIPPER,
     HUMAN_TWIST,
     ROBOT_GRIPPER,
@@ -115,6 +118,7 @@ __all__ = [
 DIAGNOSTICS_PERIOD_NS = NS_PER_S
 
 REQUIRED_INPUTS = (HUMAN_TWIST, ROBOT_TWIST)
+_BOOL = "std_msgs/msg/Bool"  # hand_tracked
 # Accepted and ignored: the replay's clock is always the recorded time.
 _IGNORED_PARAMETERS = ("use_sim_time",)
 EXIT_REFUSED, EXIT_USAGE, EXIT_NOTHING_FILTERED = 1, 2, 3
@@ -163,7 +167,7 @@ class ReplayOptions:
 
 # The names the replay resolves through rcl: the node's inputs (either human twist type), outputs
 # and services.
-_NODE_NAMES = (*input_types(), *OUTPUT_TYPES, "~/reset", "~/pause")
+_NODE_NAMES = (*input_types(), HAND_TRACKED, *OUTPUT_TYPES, "~/reset", "~/pause")
 
 
 class _RosArgumentsError(Exception):
@@ -391,7 +395,7 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
     config = _config(opts.parameters)
     session = FilterSession(config)
     # Each input topic is the session's input of that name (as in the node).
-    inputs = input_types(config.human_input_stamped)
+    inputs = {**input_types(config.human_input_stamped), HAND_TRACKED: _BOOL}
     topic_of = {role: opts.resolve(role) for role in inputs}
     role_of = {topic: role for role, topic in topic_of.items()}
     if len(role_of) != len(topic_of):
@@ -428,10 +432,14 @@ def replay(opts: ReplayOptions, log: Callable[[str], None] | None = None) -> Rep
             _check_stamp(rec.topic, rec.log_time_ns)
             clock.advance_to(rec.log_time_ns)
             role = role_of[rec.topic]
-            plain = reader(rec.msgtype)(rec.msg, rec.log_time_ns)
             before = session.counters
-            emit(session.handle(role, plain, rec.log_time_ns), rec.log_time_ns)
-            tally.add(role, before, session.counters, getattr(plain, "frame_id", ""))
+            if role == HAND_TRACKED:  # as the node's subscription: presence, not a filter input
+                emit(session.on_hand_tracked(bool(rec.msg.data), rec.log_time_ns), rec.log_time_ns)
+                tally.add(role, before, session.counters, "")
+            else:
+                plain = reader(rec.msgtype)(rec.msg, rec.log_time_ns)
+                emit(session.handle(role, plain, rec.log_time_ns), rec.log_time_ns)
+                tally.add(role, before, session.counters, getattr(plain, "frame_id", ""))
             n_inputs += 1
         while n_inputs and (deadline := session.deadline_ns()) is not None:
             clock.advance_to(deadline)
