@@ -434,7 +434,7 @@ def test_limits_refuse_a_value_no_filter_can_have(name, value):
 
 
 def test_the_arms_speed_limit_holds_whatever_the_filter_is_configured_to():
-    generous = dataclasses.replace(LIMITS, max_linear=5.0, max_angular=10.0)
+    generous = dataclasses.replace(LIMITS, max_linear=3.0, max_angular=6.0)
     assert generous.speed_bound("linear") == PANDA.linear == 1.7
     assert generous.speed_bound("angular") == PANDA.angular == 2.5
     fast = [Sample(T0 + k * MS, T0 + k * MS, (1.8, 0, 0, 0, 0, 0)) for k in range(3)]
