@@ -476,10 +476,17 @@ def test_main_reports_malformed_ros_arguments_in_one_line(capfd):
 
 
 def tick_to(r: Rig, seconds: float) -> None:
-    """Advance the simulated clock to ``seconds`` and wait until the node's watchdog ran there."""
+    """Advance the simulated clock to ``seconds`` and wait until the node's watchdog ran there,
+    or until nothing is due by then (the watchdog sleeps until the session's next deadline)."""
     r.advance(seconds - r.now)
     target = round(r.now * 1e9)
-    assert r.spin_until(lambda: r.node.session.clock_ns == target, timeout_sec=10.0)
+    session = r.node.session
+
+    def done() -> bool:
+        due = session.deadline_ns()
+        return session.clock_ns == target or due is None or due > target
+
+    assert r.spin_until(done, timeout_sec=10.0)
 
 
 def settle_all(r: Rig) -> None:

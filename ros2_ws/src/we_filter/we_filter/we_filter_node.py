@@ -13,7 +13,9 @@ Topics (node-relative names of :mod:`we_common.interfaces`; the launch file uses
   publishers; only the newest command matters);
 * out: ``filtered_twist`` (TwistStamped), ``filtered_gripper`` (Float64) (reliable, KEEP_LAST 10;
   best effort with ``output_reliable:=false``; from the first command until the final zero of
-  a stop never silent longer than ``max_output_gap_s``, the watchdog ticking every 10 ms),
+  a stop never silent longer than ``max_output_gap_s``: the watchdog timer wakes at the
+  session's next deadline, :meth:`FilterSession.deadline_ns`, and sleeps while every channel
+  is silent),
   ``filter_debug``
   (std_msgs/Float64MultiArray, one per filter step: rows ``e_R, e_c, W_c, accepted`` by columns
   of the channel's DOFs, labelled in ``layout.dim``; see ``FilterDebug.layout``) and
@@ -35,10 +37,20 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.event_handler import (
+    IncompatibleTypeInfo,
+    PublisherEventCallbacks,
+    QoSOfferedIncompatibleQoSInfo,
+    SubscriptionEventCallbacks,
+)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import (
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_policy_name_from_kind,
+    qos_profile_sensor_data,
+)
 from std_msgs.msg import Bool, Float64
 from std_srvs.srv import SetBool, Trigger
 from we_common.interfaces import (
@@ -47,6 +59,7 @@ from we_common.interfaces import (
     FILTERED_GRIPPER,
     FILTERED_TWIST,
     HAND_TRACKED,
+    HUMAN_TWIST,
 )
 from we_common.node_main import spin_node
 from we_common.parameters import declare_parameters
@@ -57,6 +70,7 @@ from we_filter.parameters import PARAMETERS, FilterSessionConfig
 from we_filter.session import (
     GRIPPER_LABELS,
     TWIST_LABELS,
+    WATCHDOG_PERIOD_NS,
     WATCHDOG_PERIOD_S,
     FilterDebug,
     FilterSession,
@@ -76,6 +90,7 @@ __all__ = [
 
 DIAGNOSTICS_PERIOD_S = 1.0
 OUTPUT_QOS_DEPTH = 10
+MIN_WAKE_NS = 1_000_000  # the watchdog's shortest sleep: at most 1 kHz, even for a deadline missed
 DEBUG_QUANTITIES = ("u_h", "u_r", "u_con", "e_r", "e_c", "w_c", "accepted")
 """The per-step quantities of ``~/debug/twist/<name>`` (TwistStamped: ``linear.x`` is the value
 for ``vx``, ..., ``angular.z`` for ``wz``) and ``~/debug/gripper/<name>`` (Float64)."""
@@ -110,15 +125,19 @@ class WEFilterNode(Node):
         self._hardware_id = self.get_fully_qualified_name()
 
         command_qos = output_qos(config.output_reliable)
+        commands = (FILTERED_TWIST, FILTERED_GRIPPER)
         publishers = {
             topic: self.create_publisher(
                 self._build.message_class(t),
                 topic,
-                command_qos if topic in (FILTERED_TWIST, FILTERED_GRIPPER) else OUTPUT_QOS_DEPTH,
+                command_qos if topic in commands else OUTPUT_QOS_DEPTH,
+                event_callbacks=self._publisher_events(topic if topic in commands else None),
             )
             for topic, t in OUTPUT_TYPES.items()
         }
         self._twist_pub = publishers[FILTERED_TWIST]
+        # Filled in place per output: publish serialises at once, so one message can be reused.
+        self._twist_msg = self._build.message_class(OUTPUT_TYPES[FILTERED_TWIST])()
         self._gripper_pub = publishers[FILTERED_GRIPPER]
         self._debug_pub = publishers[FILTER_DEBUG]
         self._diagnostics_pub = publishers[DIAGNOSTICS]
@@ -129,7 +148,7 @@ class WEFilterNode(Node):
                     msg_class,
                     f"~/debug/{part}/{name}",
                     OUTPUT_QOS_DEPTH,
-                    event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
+                    event_callbacks=self._publisher_events(None),
                 )
                 for name in DEBUG_QUANTITIES
             }
@@ -138,7 +157,9 @@ class WEFilterNode(Node):
         self._debug_wanted = False  # a ~/debug/ topic has a subscriber (checked at 1 Hz)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
-        self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog)
+        # Started by _schedule at the session's next deadline only: ticks with nothing due
+        # cost a wait-set rebuild each (idle CPU 11.8 % at a fixed 100 Hz, H3's profile).
+        self._watchdog = self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, autostart=False)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -149,8 +170,15 @@ class WEFilterNode(Node):
                 topic,
                 self._input_callback(topic, reader(msgtype)),
                 qos_profile_sensor_data,
+                event_callbacks=self._subscription_events(topic == HUMAN_TWIST),
             )
-        self.create_subscription(Bool, HAND_TRACKED, self._on_hand_tracked, qos_profile_sensor_data)
+        self.create_subscription(
+            Bool,
+            HAND_TRACKED,
+            self._on_hand_tracked,
+            qos_profile_sensor_data,
+            event_callbacks=self._subscription_events(False),
+        )
         if config.max_linear_jerk or config.max_angular_jerk:
             self.get_logger().warning(
                 "max_linear_jerk and max_angular_jerk are checked but not applied yet: the output "
@@ -167,6 +195,43 @@ class WEFilterNode(Node):
         """The session this node drives."""
         return self._session
 
+    # ------------------------------------------------------------------ QoS events
+
+    # Each QoS event handler is a waitable that the executor walks in Python at every wait
+    # (rclpy's defaults are two per publisher and subscription). Kept: the warnings that a wrong
+    # choice of this node's own parameters needs, an incompatible QoS on the command outputs
+    # (``output_reliable:=false`` meets a reliable subscriber, e.g. MoveIt Servo's) and an
+    # incompatible type on ``human_twist`` (a plain Twist source, ``human_input_stamped``).
+
+    def _publisher_events(self, topic: str | None) -> PublisherEventCallbacks:
+        if topic is None:
+            return PublisherEventCallbacks(use_default_callbacks=False)
+
+        def incompatible_qos(event: QoSOfferedIncompatibleQoSInfo) -> None:
+            policy = qos_policy_name_from_kind(event.last_policy_kind)
+            self.get_logger().warning(
+                f"a subscriber of {topic!r} requests a QoS incompatible with ours (policy "
+                f"{policy}): it receives nothing; output_reliable sets our reliability"
+            )
+
+        return PublisherEventCallbacks(
+            incompatible_qos=incompatible_qos, use_default_callbacks=False
+        )
+
+    def _subscription_events(self, type_warning: bool) -> SubscriptionEventCallbacks:
+        if not type_warning:
+            return SubscriptionEventCallbacks(use_default_callbacks=False)
+
+        def incompatible_type(event: IncompatibleTypeInfo) -> None:
+            self.get_logger().warning(
+                f"a publisher of {HUMAN_TWIST!r} has another message type: we receive nothing "
+                "from it (human_input_stamped chooses TwistStamped or Twist)"
+            )
+
+        return SubscriptionEventCallbacks(
+            incompatible_type=incompatible_type, use_default_callbacks=False
+        )
+
     # ------------------------------------------------------------------ callbacks
 
     def _now_ns(self) -> int:
@@ -182,6 +247,25 @@ class WEFilterNode(Node):
                 f"internal error, publishing zero: {err!r}", throttle_duration_sec=1.0
             )
             self._publish_zero(now)
+        self._schedule()
+
+    def _schedule(self) -> None:
+        """Start the watchdog timer for the session's next deadline (a repeat after
+        ``max_output_gap_s``, a ramp step, a final zero, the dead-man), or stop it while every
+        channel is silent; called after everything that may change the deadline."""
+        try:
+            due = self._session.deadline_ns()
+        except Exception as err:  # keep ticking as a fixed watchdog rather than go silent
+            self.get_logger().error(
+                f"internal error, ticking every {WATCHDOG_PERIOD_S} s: {err!r}",
+                throttle_duration_sec=1.0,
+            )
+            due = self._now_ns() + WATCHDOG_PERIOD_NS
+        if due is None:
+            self._watchdog.cancel()
+            return
+        self._watchdog.timer_period_ns = max(due - self._now_ns(), MIN_WAKE_NS)
+        self._watchdog.reset()
 
     def _input_callback(self, name: str, read: Callable[[Any, int], Any]) -> Callable[[Any], None]:
         def callback(msg: Any) -> None:
@@ -220,6 +304,7 @@ class WEFilterNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self._session.reset()
+        self._schedule()
         response.success = True
         response.message = "filter state reset; holding until the next human input"
         self.get_logger().info(response.message)
@@ -238,13 +323,14 @@ class WEFilterNode(Node):
             return SetParametersResult(successful=False, reason=str(err))
         if self._session.config.filter_parameters != old.filter_parameters:
             self.get_logger().info(f"filter rebuilt ({changes}); state reset")
+        self._schedule()  # timeouts and max_output_gap_s move the deadline
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ publishing
 
     def _publish(self, out: SessionOutput) -> None:
         if out.twist is not None:
-            self._twist_pub.publish(self._build.twist_stamped(out.twist))
+            self._twist_pub.publish(self._build.twist_stamped(out.twist, out=self._twist_msg))
         if out.gripper is not None:
             self._gripper_pub.publish(self._build.float64(out.gripper))
         # Building the debug array costs as much as the twist: only for an actual subscriber.
@@ -279,7 +365,7 @@ class WEFilterNode(Node):
         frame = self._session.frame_id
         if frame:  # MoveIt Servo refuses an empty frame anyway
             zero = StampedTwist(now_ns, frame, np.zeros(TWIST_DOF))
-            self._twist_pub.publish(self._build.twist_stamped(zero))
+            self._twist_pub.publish(self._build.twist_stamped(zero, out=self._twist_msg))
 
 
 def main(args: list[str] | None = None) -> int:
