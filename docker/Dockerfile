@@ -47,7 +47,9 @@ RUN grep -v -i -E '^(setuptools|wheel|catkin[-_]pkg|colcon-common-extensions|pyt
 # install unpinned, mediapipe with its dependencies) are not installed a second time.
 COPY ros2_ws/src/we_common/package.xml ros2_ws/src/we_common/package.xml
 COPY ros2_ws/src/we_filter/package.xml ros2_ws/src/we_filter/package.xml
+COPY ros2_ws/src/we_bags/package.xml ros2_ws/src/we_bags/package.xml
 COPY ros2_ws/src/hand_tracker/package.xml ros2_ws/src/hand_tracker/package.xml
+COPY ros2_ws/src/sim_operator/package.xml ros2_ws/src/sim_operator/package.xml
 COPY ros2_ws/src/robot_policy/package.xml ros2_ws/src/robot_policy/package.xml
 COPY ros2_ws/src/sim_robot/package.xml ros2_ws/src/sim_robot/package.xml
 COPY ros2_ws/src/we_evaluation/package.xml ros2_ws/src/we_evaluation/package.xml
