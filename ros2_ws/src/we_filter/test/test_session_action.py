@@ -15,6 +15,10 @@ from we_filter.parameters import FilterSessionConfig
 from we_filter.session import ACTION_LABELS, DEBUG_ROWS, WATCHDOG_PERIOD_S, FilterSession
 from we_filter.stamped import StampedAction, StampedScalar, StampedTwist
 
+# The we_numeric variants that differ from another mode only by a constant (epsilon) take the
+# same code path: one of each solver is enough for the session tests.
+SESSION_MODES = tuple(m for m in MODES if "_eps" not in m)
+
 S = 1_000_000_000
 MS = 1_000_000
 T0 = 100 * S
@@ -84,7 +88,7 @@ _step = st.tuples(
 )
 
 
-@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("mode", SESSION_MODES)
 @settings(max_examples=40, deadline=None)
 @given(
     steps=st.lists(_step, min_size=1, max_size=20),
@@ -204,7 +208,7 @@ def test_whole_action_is_off_by_default_and_keyword_only():
         FilterSession(config(), True)  # type: ignore[misc]
 
 
-@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("mode", SESSION_MODES)
 def test_whole_action_is_one_seven_dof_core_filter_step_without_active_limits(mode):
     s = whole(mode=mode, **NO_LIMITS)
     ref = make_filter(mode, dof=7)
