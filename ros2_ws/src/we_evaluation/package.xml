@@ -27,7 +27,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <!-- A pip-backed rosdep key, pinned in requirements.txt: test_bags reads the recorded bags
-       with rosbags itself (bags.py writes them through we_filter.bag_io). -->
+       with rosbags itself (bags.py writes them through we_bags.bag_io). -->
   <test_depend>python3-rosbags-pip</test_depend>
   <!-- A pip-backed rosdep key, pinned in requirements-mediapipe.txt: the tracker-noise tests
        that run MediaPipe skip without it (hand_tracker declares it for its detector). -->
