@@ -8,14 +8,23 @@ before or after them.
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
 
 import pytest
 from we_bringup.summary import pair_outputs_with_inputs
+from we_filter.output_state import FINAL_ZEROS
 
-from .live_support import NEEDS_HANDS, LivePipeline, Received, filter_parameters, twist_values
+from .live_support import (
+    NEEDS_HANDS,
+    LivePipeline,
+    Received,
+    filter_parameters,
+    is_zero_twist,
+    twist_values,
+)
 
 WINDOW_S = 5.0
 SETTLE_S = 1.0  # after the flow starts: the clutch engages and the filter has robot input
@@ -35,11 +44,14 @@ class FlowWindow:
     ee_pose: list[Received]
     tracked: list[Received]
     human_timeout_s: float
+    max_output_gap_s: float
 
 
 # The output limiter off here: with it on, the filter's watchdog also publishes stop-ramp and
 # catch-up commands between human steps (checked by test_pipeline_safety.py and the fault
-# matrix), so one filtered twist per human twist holds for the filter's steps only.
+# matrix). With it off, the watchdog's outputs between human steps are exact copies: the last
+# command repeated after max_output_gap_s without an output (continuous output), and the final
+# zeros of a stop (docs/we_filter_states.md).
 PIPELINE_PARAMETERS = {"we_filter": {"max_linear_accel": 0.0, "max_angular_accel": 0.0}}
 
 
@@ -50,7 +62,8 @@ def flow_window(live_pipeline: LivePipeline) -> FlowWindow:
     time.sleep(WINDOW_S)
     end = time.time_ns()
     probe = live_pipeline.probe
-    timeout_s = float(filter_parameters(live_pipeline.group)["human_timeout_s"])
+    parameters = filter_parameters(live_pipeline.group)
+    timeout_s = float(parameters["human_timeout_s"])
     time.sleep(timeout_s + 0.3)  # the answers to the window's last human twists arrive
     exited = live_pipeline.group.exited()
     assert not exited, f"processes exited during the window: {exited}"
@@ -62,6 +75,7 @@ def flow_window(live_pipeline: LivePipeline) -> FlowWindow:
         probe.messages("ee_pose", start, end),
         probe.messages("hand_tracked", start, end),
         timeout_s,
+        float(parameters["max_output_gap_s"]),
     )
 
 
@@ -74,22 +88,29 @@ def flow_stopped(live_pipeline: LivePipeline, flow_window: FlowWindow):
 def test_filtered_twists_arrive_one_to_one_with_human_twists(flow_window):
     # Paired as in the bag summary (we_bringup.summary.pair_outputs_with_inputs): in order, each
     # filtered twist stamped within human_timeout_s T of its human twist's frame and close to
-    # when the probe received that twist. The edges, by stamp: a human twist of the window
-    # (frame in [start, end]) is answered by a filtered twist stamped before end + T, and the
-    # probe kept watching T + 0.3 s past the end, so every one of them must be paired; a
-    # filtered twist stamped in [start + T, end] answers a frame of the window, so each of them
-    # must be paired too (those of [start, start + T) may answer frames before the start). A
-    # human twist the probe received within STALE_MARGIN_S of T after its frame (MediaPipe on an
-    # overloaded machine) may be one the filter dropped as stale: left out, and counted.
+    # when the probe received that twist. The watchdog's repeats (the previous command again,
+    # max_output_gap_s or more after it: continuous output) answer no input and are left out
+    # of the pairing: a repeat due when a human twist arrives goes out just before its answer.
+    # The edges, by stamp: a human twist of the window (frame in [start, end]) is answered by a
+    # filtered twist stamped before end + T, and the probe kept watching T + 0.3 s past the end,
+    # so every one of them must be paired; a filtered twist stamped in [start + T, end] answers
+    # a frame of the window, so each of them must be paired too (those of [start, start + T)
+    # may answer frames before the start), or be a repeat, a stop's final zero or the
+    # dead-man's zero (_watchdog_outputs). A human twist the probe received within
+    # STALE_MARGIN_S of T after its frame (MediaPipe on an overloaded machine) may be one the
+    # filter dropped as stale: left out, and counted.
     window = flow_window
     timeout = int(window.human_timeout_s * 1e9)
     human, filtered = window.human, window.filtered
+    repeats = _repeats(window)
+    candidates = [j for j in range(len(filtered)) if j not in repeats]
     pairs, _, _ = pair_outputs_with_inputs(
         [h.stamp_ns for h in human],
         [h.t_ns for h in human],
-        [f.stamp_ns for f in filtered],
+        [filtered[j].stamp_ns for j in candidates],
         timeout,
     )
+    pairs = [(i, candidates[k]) for i, k in pairs]
     paired_inputs = {i for i, _ in pairs}
     paired_outputs = {j for _, j in pairs}
     stale = timeout - int(STALE_MARGIN_S * 1e9)
@@ -101,11 +122,16 @@ def test_filtered_twists_arrive_one_to_one_with_human_twists(flow_window):
         for j, f in enumerate(filtered)
         if window.start_ns + timeout <= f.stamp_ns <= window.end_ns
     ]
-    extra = [j for j in answers if j not in paired_outputs]
+    kinds = _watchdog_outputs(window, paired_outputs, repeats)
+    watchdog = [j for j in answers if j not in paired_outputs]
+    extra = [j for j in watchdog if kinds[j] is None]
+    by_kind = {kind: sum(kinds[j] == kind for j in watchdog) for kind in _WATCHDOG_KINDS}
     duration_s = (window.end_ns - window.start_ns) / 1e9
     print(
         f"{len(ours)} human twists in {duration_s:.1f} s ({len(late)} late), "
-        f"{len(answers)} filtered twists stamped in [start + T, end]; {len(pairs)} pairs overall"
+        f"{len(answers)} filtered twists stamped in [start + T, end]: "
+        f"{len(answers) - len(watchdog)} answers, the watchdog's {by_kind}; "
+        f"{len(pairs)} pairs overall"
     )
     assert len(ours) >= MIN_HUMAN_RATE_HZ * duration_s, f"{len(ours)} human twists"
     details = [
@@ -113,7 +139,64 @@ def test_filtered_twists_arrive_one_to_one_with_human_twists(flow_window):
         for i in unanswered
     ]
     assert not unanswered, f"{len(unanswered)} of {len(ours)} got no filtered twist: {details}"
-    assert not extra, f"{len(extra)} filtered twists answer no human twist of the window"
+    details = [_describe(window, j) for j in extra[:5]]
+    assert not extra, (
+        f"{len(extra)} filtered twists answer no human twist of the window and are neither a "
+        f"repeat, a final zero nor the dead-man's zero: {details}"
+    )
+
+
+_WATCHDOG_KINDS = ("repeat", "final_zero", "deadman_zero")
+
+
+def _repeats(window: FlowWindow) -> set[int]:
+    """The filtered twists that repeat the previous one exactly, ``max_output_gap_s`` or more
+    after it by the stamps (the filter's clock): continuous output (docs/we_filter_states.md;
+    the limiter off, so a repeat is an exact copy)."""
+    gap = round(window.max_output_gap_s * 1e9)
+    out = window.filtered
+    return {
+        j
+        for j in range(1, len(out))
+        if twist_values(out[j].msg) == twist_values(out[j - 1].msg)
+        and out[j].stamp_ns - out[j - 1].stamp_ns >= gap
+    }
+
+
+def _watchdog_outputs(window: FlowWindow, paired: set[int], repeats: set[int]) -> list[str | None]:
+    """What each filtered twist that answers no human twist is, by the filter's documented
+    output (docs/we_filter_states.md; the limiter off, so no ramp or catch-up): ``repeat`` (see
+    :func:`_repeats`); ``final_zero``, a zero after a zero, at most FINAL_ZEROS - 1 of them in
+    a row (a stop's zero goes out on FINAL_ZEROS ticks); ``deadman_zero``, a zero stamped
+    ``human_timeout_s`` or more after the latest human twist stamped before it; None for
+    anything else, and for the answers (``paired``)."""
+    timeout = round(window.human_timeout_s * 1e9)
+    human_stamps = [h.stamp_ns for h in window.human]
+    kinds: list[str | None] = []
+    run = 0  # final zeros in a row before this output
+    for j, out in enumerate(window.filtered):
+        kind = None
+        zero = is_zero_twist(out.msg)
+        if j in repeats:
+            kind = "repeat"
+        elif j not in paired and zero:
+            if j > 0 and is_zero_twist(window.filtered[j - 1].msg) and run < FINAL_ZEROS - 1:
+                kind = "final_zero"
+            else:
+                latest = bisect.bisect_right(human_stamps, out.stamp_ns) - 1
+                if latest < 0 or out.stamp_ns - human_stamps[latest] >= timeout:
+                    kind = "deadman_zero"
+        run = run + 1 if kind == "final_zero" else 0
+        kinds.append(kind)
+    return kinds
+
+
+def _describe(window: FlowWindow, j: int) -> str:
+    out = window.filtered[j]
+    before = window.filtered[j - 1] if j > 0 else None
+    gap = "" if before is None else f", {(out.stamp_ns - before.stamp_ns) / 1e6:.1f} ms after "
+    previous = "" if before is None else f"{twist_values(before.msg)}"
+    return f"#{j} {twist_values(out.msg)}{gap}{previous}"
 
 
 def test_the_arm_moves(flow_window):

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import pytest
+from we_filter.output_state import FINAL_ZEROS
 from we_filter.we_filter_node import WATCHDOG_PERIOD_S
 
 from .harness.fault_matrix import parameters_of
@@ -195,9 +196,12 @@ def _human_period_s(pipeline: LivePipeline) -> float:
     return 1.0 / float(tracker["source_rate_hz"])
 
 
-def test_killing_the_hand_tracker_ramps_to_one_zero_twist_within_the_deadman_bound_then_silence(
+def test_killing_the_hand_tracker_ramps_to_final_zeros_within_the_deadman_bound_then_silence(
     live_pipeline, tracker_killed, record_property
 ):
+    # After the last human input: its answer, the last command repeated every max_output_gap_s
+    # (continuous output), the stop ramp, and the stop's zero sent on FINAL_ZEROS (3)
+    # consecutive watchdog ticks, then nothing (docs/we_filter_states.md).
     seen = tracker_killed
     assert seen.killed_status == -9
     bound_s = deadman_stop_bound_s(filter_parameters(live_pipeline.group))
@@ -208,13 +212,24 @@ def test_killing_the_hand_tracker_ramps_to_one_zero_twist_within_the_deadman_bou
         assert lin1 <= lin0, f"the stop does not ramp down (linear): {norms}"
         assert ang1 <= ang0, f"the stop does not ramp down (angular): {norms}"
     # The first output answers the last human input; if the operator's command had already
-    # ramped to exactly zero, it is a zero of its own and the dead-man's zero follows it.
+    # ramped to exactly zero, it is a zero of its own, repeated until the dead-man's zeros.
     stop = after[1:] if is_zero_twist(after[0].msg) else after
-    zeros = [r for r in stop if is_zero_twist(r.msg)]
     values = [twist_values(r.msg) for r in stop]
-    assert len(zeros) == 1, f"{len(zeros)} zero twists in the stop: {values}"
+    first_zero = next((k for k, r in enumerate(stop) if is_zero_twist(r.msg)), None)
+    assert first_zero is not None, f"no zero twist in the stop: {values}"
+    zeros = stop[first_zero:]
+    assert all(is_zero_twist(r.msg) for r in zeros), f"outputs after the stop's zero: {values}"
+    if is_zero_twist(after[0].msg):
+        assert len(zeros) >= FINAL_ZEROS, f"{len(zeros)} zero twists in the stop: {values}"
+        zeros = zeros[-FINAL_ZEROS:]  # the dead-man's; the zero repeats came before them
+    assert len(zeros) == FINAL_ZEROS, f"{len(zeros)} zero twists in the stop: {values}"
     zero = zeros[0]
-    assert zero is after[-1], "outputs after the dead-man's zero"
+    spread_s = (zeros[-1].stamp_ns - zero.stamp_ns) / NS
+    spread_bound_s = (FINAL_ZEROS - 1) * WATCHDOG_PERIOD_S + STOP_MARGIN_S
+    assert spread_s <= spread_bound_s, (
+        f"the {FINAL_ZEROS} final zeros span {spread_s * 1000:.1f} ms, not consecutive ticks "
+        f"(bound {spread_bound_s * 1000:.0f} ms)"
+    )
     delay_s = (zero.stamp_ns - seen.last_input.stamp_ns) / NS
     record_property("deadman_delay_s", delay_s)
     record_property("deadman_ramp_outputs", len(stop))
@@ -223,7 +238,7 @@ def test_killing_the_hand_tracker_ramps_to_one_zero_twist_within_the_deadman_bou
         f"{len(stop)} output(s) in the stop"
     )
     assert delay_s <= bound_s, f"zero {delay_s:.4f} s after the last human stamp > {bound_s} s"
-    silence_s = (seen.watched_until_ns - zero.stamp_ns) / NS
+    silence_s = (seen.watched_until_ns - zeros[-1].stamp_ns) / NS
     assert silence_s >= SILENCE_S, f"watched only {silence_s:.2f} s of silence"
 
 
