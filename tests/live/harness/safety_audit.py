@@ -44,8 +44,10 @@ segment.
 **Unseen inputs.** A subscriber sees a publisher only once DDS discovery has matched them, and
 the filter may match a (re)started tracker or planner before the subscriber does. ``unseen``
 lists, per input (``human``, ``robot``), receive-time intervals in which the subscriber could
-not see it: the deadline of that input is not judged for outputs received then (nor, for the
-human input, the ``unstopped`` rule).
+not see it: the deadline of that input is not judged for outputs received then, nor for outputs
+stamped from the interval's start to the stamp of the first input the subscriber saw at its end
+(a subscriber that stalls receives outputs computed in the interval after it: the filter had
+inputs then that the subscriber never saw), nor, for the human input, the ``unstopped`` rule.
 
 **Available inputs.** For output *k* (stamp ``t``, received at ``w``), an input *i* (stamp
 ``s_i``, received at ``w_i``) of the same segment and epoch is available when
@@ -387,6 +389,12 @@ def _deadline(latest: tuple[int, int] | None, timeout_ns: int, unseen: bool) -> 
     return -math.inf if latest is None else latest[0] + timeout_ns
 
 
+def _first_stamp(samples: Sequence[Sample], received_at_ns: int) -> float:
+    """The stamp of the first sample received at or after ``received_at_ns`` (-inf: none)."""
+    later = [s for s in samples if s.receipt_ns >= received_at_ns]
+    return min(later, key=lambda s: s.receipt_ns).stamp_ns if later else -math.inf
+
+
 def _ns(seconds: float) -> int:
     return round(seconds * NS_PER_S)
 
@@ -418,8 +426,18 @@ def audit(
     tol = limits.value_tolerance
     slack = _ns(limits.receipt_slack_s)
 
-    def unseen_at(kind: str, receipt: int) -> bool:
-        return any(start <= receipt <= stop + slack for start, stop in blind[kind])
+    streams = {"human": human, "robot": robot}
+    # Per blind interval, the stamp of the first input the subscriber saw at its end: an input
+    # stamped earlier (after the interval's start) may have reached the filter unseen.
+    first_seen = {
+        kind: [_first_stamp(streams[kind], stop) for _, stop in blind[kind]] for kind in blind
+    }
+
+    def unseen_at(kind: str, receipt: int, stamp: int) -> bool:
+        return any(
+            start <= receipt <= stop + slack or start <= stamp < seen
+            for (start, stop), seen in zip(blind[kind], first_seen[kind], strict=True)
+        )
 
     human_timeout, robot_timeout = _ns(limits.human_timeout_s), _ns(limits.robot_timeout_s)
     ramp_limit = _ns(limits.stop_ramp_s + limits.ramp_slack_s)
@@ -514,10 +532,10 @@ def audit(
         robots.advance(out.receipt_ns + slack)
         h = humans.latest(out.stamp_ns + human_timeout, out.stamp_ns)
         r = robots.latest(out.stamp_ns + robot_timeout, out.stamp_ns)
-        human_unseen = unseen_at("human", out.receipt_ns)
+        human_unseen = unseen_at("human", out.receipt_ns, out.stamp_ns)
         deadlines = [
             _deadline(h, human_timeout, human_unseen),
-            _deadline(r, robot_timeout, unseen_at("robot", out.receipt_ns)),
+            _deadline(r, robot_timeout, unseen_at("robot", out.receipt_ns, out.stamp_ns)),
         ]
         past = out.stamp_ns >= min(deadlines)
         if not past:

@@ -284,6 +284,31 @@ def test_inputs_the_subscriber_could_not_see_are_not_judged(clean):
     assert streams.audit(unseen={"human": [(0, T0 + 1_000 * MS)]}).unsafe == 0
 
 
+def test_outputs_stamped_before_the_first_input_seen_after_a_restart_are_not_judged():
+    # The planner is restarted at 300 ms; the probe sees its first twist (stamped 900 ms) at
+    # 901 ms, the filter saw the earlier ones. The probe stalls: the filter's outputs stamped
+    # 300-590 ms (growing slowly, as an operator speeds up) reach it only at 950 ms, after the
+    # blind interval (300, 901) ms in receive time. Judged by their receipt, they look past the
+    # old planner's deadline (its last twist at 290 ms); by their stamps they were computed
+    # while the probe could not see the planner.
+    human = steady(0, 1100, every_ms=33)
+    robot = steady(0, 300, every_ms=16) + steady(900, 1100, every_ms=16)
+    outputs = steady(0, 300)
+    outputs += [
+        Sample(T0 + 950 * MS + n * MS // 10, T0 + t * MS, (0.01 + 1e-5 * n, 0, 0, 0, 0, 0))
+        for n, t in enumerate(range(300, 600, 10))
+    ]
+    outputs += steady(1000, 1100)
+    blind = {"robot": [(0, T0 + HOP), (T0 + 300 * MS, T0 + 900 * MS + HOP)]}
+    report = audit(outputs, human, robot, LIMITS, unseen=blind)
+    assert report.unsafe == 0, report.describe()
+    # Had the probe seen the planner all along (no blind interval at the restart), they would
+    # be past its deadline, growing.
+    judged = audit(outputs, human, robot, LIMITS, unseen={"robot": blind["robot"][:1]})
+    assert judged.counts["stale"] > 0, judged.describe()
+    assert all(T0 + 490 * MS <= v.stamp_ns < T0 + 600 * MS for v in judged.violations)
+
+
 def steady(start_ms: int, stop_ms: int, every_ms: int = 10, speed: float = 0.01) -> list[Sample]:
     """Samples of a constant slow twist along x, stamped and received every ``every_ms``."""
     return [
