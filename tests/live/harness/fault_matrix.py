@@ -23,7 +23,10 @@ Three groups of cases (:data:`CASES`):
   core beside the filter (:mod:`.cpu_hog`); the filter on ``use_sim_time`` with the ``/clock``
   this process publishes jumping back 2 s, or forward 5 s.
 * **pipeline**: the four nodes as ``we_pipeline`` starts them (:mod:`we_bringup.runner`, the
-  looping hand video); each node in turn is killed (SIGKILL), and restarted 1 s later.
+  looping hand video); each node in turn is killed (SIGKILL), and restarted 1 s later. Each
+  kill waits (:data:`MOVING_TIMEOUT_S`) for the filter to follow the operator (a human twist
+  and a non-zero filtered twist in the last 100 ms): with no hand in the frame the tracker
+  sends nothing and the filter has stopped already, so a kill then would measure nothing.
 * **camera**: ``hand_tracker_node`` on the hand video with ``source_loop:=false`` and the filter,
   with a planner in this process that agrees with the operator (it repeats the latest human
   twist); the video ends.
@@ -130,6 +133,8 @@ RESTART_BOUND_S = 15.0
 # (one of them may be the message that reveals a clock jump, which the filter drops).
 RESUME_BOUND_S = 2 / HUMAN_HZ + 1 / ROBOT_HZ + STOP_MARGIN_S
 STARTUP_TIMEOUT_S = 90.0  # MediaPipe and PyBullet start in seconds; a loaded machine
+MOVING_TIMEOUT_S = 20.0  # for the hand to be tracked again in the looping video
+MOVING_WITHIN_NS = 100_000_000  # three frames of the 30 Hz camera; twice the repeat gap
 MATCH_TIMEOUT_S = 30.0
 SIM_START_NS = 1_000 * NS  # the simulated clock starts at 1000 s
 CLOCK_HZ = 200.0
@@ -888,6 +893,16 @@ def _flowing(probe: Probe, since_ns: int) -> bool:
     )
 
 
+def _moving(probe: Probe) -> bool:
+    """Whether the filter follows the operator now: a human twist and a non-zero filtered
+    twist, each received in the last :data:`MOVING_WITHIN_NS`."""
+    recent = time.time_ns() - MOVING_WITHIN_NS
+    node = probe.node
+    outputs = node.received("filtered_twist", recent)
+    humans = node.received("human_twist", recent)
+    return bool(humans) and bool(outputs) and not outputs[-1][1].is_zero
+
+
 def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[CaseResult]:
     """Kill (SIGKILL) and restart each node of ``labels`` in turn in one running pipeline;
     one result per node (module docstring)."""
@@ -918,6 +933,10 @@ def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[C
                 lambda begin=begin: _flowing(probe, begin - NS), STARTUP_TIMEOUT_S
             )
             time.sleep(STEADY_S)
+            # The kill must find the arm moving on the operator's input: the looping video has
+            # frames without a hand (the tracker then sends nothing and the filter stops on
+            # its own), and a loaded machine stalls the tracker.
+            moving = probe.wait_until(lambda: _moving(probe), MOVING_TIMEOUT_S)
             onset = time.time_ns()
             status = group.kill(label)
             if label == "we_filter":
@@ -953,6 +972,7 @@ def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[C
                     "status": status,
                     "recover_s": recover_s,
                     "flowing": flowing,
+                    "moving": moving,
                     "recovered": recovered,
                 }
             )
@@ -974,6 +994,11 @@ def run_pipeline_cases(labels: Sequence[str], work: Path, video: Path) -> list[C
             problems.append(f"{label} ended with status {event['status']} on SIGKILL")
         if not event["flowing"]:
             problems.append(f"the pipeline was not flowing before {label} was killed")
+        if not event["moving"]:
+            problems.append(
+                f"the filter was not following the operator within {MOVING_TIMEOUT_S} s "
+                f"before {label} was killed (no hand tracked, or the tracker stalled)"
+            )
         which = {"hand_tracker": "human", "robot_policy": "robot"}.get(label)
         stop_s = bound = None
         if which is not None:
