@@ -27,9 +27,9 @@
     max_linear_accel: 5.0
     # Limit on the rate of change of the output angular velocity (rad/s^2), as max_linear_accel. 0: off. At most twice libfranka's Panda 25 rad/s^2. (in [0.0, 50.0])
     max_angular_accel: 10.0
-    # Jerk limit of the output linear velocity (m/s^3); 0: off. Checked, not yet applied by the limiter. (in [0.0, 13000.0])
+    # Limit on the rate of change of the output linear acceleration (m/s^3); a stop follows an S-curve. Needs max_linear_accel > 0. 0: off. (in [0.0, 13000.0])
     max_linear_jerk: 0.0
-    # Jerk limit of the output angular velocity (rad/s^3); 0: off. Checked, not yet applied. (in [0.0, 25000.0])
+    # Limit on the rate of change of the output angular acceleration (rad/s^3), as max_linear_jerk. 0: off. (in [0.0, 25000.0])
     max_angular_jerk: 0.0
     # Expected frame of both twist inputs; given to inputs with an empty frame_id. Empty: take the first frame seen.
     frame_id: ""

@@ -14,7 +14,13 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from we_common.geometry import vector_norm
 from we_filter.errors import WEFilterError
-from we_filter.limiter import MAX_STEP_S, RateLimits, TwistRateLimiter, limit_change
+from we_filter.limiter import (
+    MAX_STEP_S,
+    MAX_STOP_RAMP_S,
+    RateLimits,
+    TwistRateLimiter,
+    limit_change,
+)
 
 MS = 1_000_000
 T0 = 100_000 * MS
@@ -190,3 +196,127 @@ def test_limiter_bound_holds_for_extreme_commands_without_warnings(
                     assert vector_norm(moved[part]) <= a * dt
                 else:
                     np.testing.assert_array_equal(out[part], target[part])
+
+
+# ---------------------------------------------------------------- the jerk limit
+
+
+def test_rate_limits_refuse_a_jerk_limit_without_an_acceleration_limit():
+    with pytest.raises(WEFilterError, match="linear_jerk=100.0 needs an acceleration limit"):
+        RateLimits(linear=0.0, angular=1.0, linear_jerk=100.0)
+
+
+@pytest.mark.parametrize(
+    ("speed", "expected"),
+    [(0.25, 0.25 / 2.5 + 2.5 / 100.0), (0.0625, 0.05), (0.01, 2.0 * math.sqrt(0.01 / 100.0))],
+)
+def test_stop_time_under_a_jerk_limit_is_the_s_curves(speed, expected):
+    # a = 2.5 m/s², j = 100 m/s³: a²/j = 0.0625 m/s, where both formulas give 0.05 s
+    limits = RateLimits(linear=2.5, angular=5.0, linear_jerk=100.0)
+    assert limits.stop_time_s([speed, 0, 0, 0, 0, 0]) == pytest.approx(expected, rel=1e-12)
+
+
+def test_stop_time_under_a_jerk_limit_counts_the_acceleration_to_take_back_first():
+    limits = RateLimits(linear=2.5, angular=5.0, linear_jerk=100.0)
+    # 2.5 m/s² to take back: 25 ms, during which the speed grows by 2.5² / 200 = 0.03125 m/s
+    got = limits.stop_time_s([0.25, 0, 0, 0, 0, 0], accel=[2.5, 0, 0, 0, 0, 0])
+    assert got == pytest.approx(0.025 + (0.25 + 0.03125) / 2.5 + 0.025, rel=1e-12)
+
+
+def test_jerk_limit_grows_the_acceleration_by_jerk_times_the_interval():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0, linear_jerk=50.0))
+    lim.record(np.zeros(6), T0)
+    first = lim.step([1.0, 0, 0, 0, 0, 0], T0 + 10 * MS)
+    assert lim.accel[0] == pytest.approx(0.5)  # 50 m/s³ · 10 ms, below the 2 m/s² limit
+    assert first.command[0] == pytest.approx(0.005)
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 20 * MS)
+    assert lim.accel[0] == pytest.approx(1.0)
+
+
+def test_jerk_limit_keeps_the_acceleration_within_its_own_limit():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0, linear_jerk=1e4))
+    lim.record(np.zeros(6), T0)
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 10 * MS)
+    assert lim.accel[0] == pytest.approx(2.0)
+
+
+def test_jerk_limited_ramp_ends_exactly_on_its_target_without_overshoot():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0, linear_jerk=50.0))
+    lim.record(np.zeros(6), T0)
+    target = np.array([0.3, 0.4, 0.0, 0.0, 0.0, 0.0])
+    speeds = []
+    for k in range(1, 200):
+        speeds.append(lim.step(target, T0 + k * 10 * MS).command)
+    assert all(vector_norm(s[:3]) <= 0.5 for s in speeds)
+    np.testing.assert_array_equal(speeds[-1], target)
+    for s in speeds:  # the change stays on the segment from rest to the target
+        np.testing.assert_allclose(s[:3] * 0.5 / max(vector_norm(s[:3]), 1e-300), target[:3],
+                                   atol=1e-12)  # fmt: skip
+
+
+def test_reset_forgets_the_acceleration():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0, linear_jerk=50.0))
+    lim.record(np.zeros(6), T0)
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 10 * MS)
+    lim.reset()
+    np.testing.assert_array_equal(lim.accel, np.zeros(6))
+
+
+def test_acceleration_is_zero_after_a_silence_longer_than_a_step():
+    lim = TwistRateLimiter(RateLimits(linear=2.0, angular=4.0, linear_jerk=50.0))
+    lim.record(np.zeros(6), T0)
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 10 * MS)
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 20 * MS)
+    # 1 s later the command was held: the next step starts from zero acceleration again
+    before = lim.command[0]
+    lim.step([1.0, 0, 0, 0, 0, 0], T0 + 1020 * MS)
+    assert lim.command[0] - before == pytest.approx(50.0 * MAX_STEP_S * MAX_STEP_S)
+
+
+def _stop_config(speed_share, a, j, alpha_share):
+    """Limits whose stop from full speed fits MAX_STOP_RAMP_S, as the filter's check demands."""
+    limits = RateLimits(linear=a, angular=10.0, linear_jerk=j)
+    v_max = a * MAX_STOP_RAMP_S
+    # largest speed whose S-curve stop from rest fits MAX_STOP_RAMP_S
+    while limits.stop_time_s([v_max, 0, 0, 0, 0, 0]) > MAX_STOP_RAMP_S:
+        v_max *= 0.99
+    # an acceleration the jerk limit builds in at most 10 ms (a larger one stops in seconds)
+    return limits, speed_share * v_max, alpha_share * min(a, j * 0.01)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    speed_share=st.floats(1e-6, 1.0),
+    a=st.floats(0.5, 26.0),
+    j=st.floats(1.0, 13000.0),
+    alpha_share=st.floats(-1.0, 1.0),
+    period_ms=st.sampled_from([1.0, 2.5, 5.0, 10.0]),  # the watchdog ticks at least every 10 ms
+    direction=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+)
+def test_jerk_limited_stop_is_zero_before_its_deadline_within_accel_and_jerk(
+    speed_share, a, j, alpha_share, period_ms, direction
+):
+    limits, v, alpha = _stop_config(speed_share, a, j, alpha_share)
+    u = np.array(direction)
+    assume(vector_norm(u) > 1e-3)
+    u = u / vector_norm(u)
+    period = round(period_ms * MS)
+    lim = TwistRateLimiter(limits)
+    lim.record(np.zeros(6), T0 - period)  # the reference time of the state set below
+    lim._command = np.concatenate((v * u, np.zeros(3)))  # moving at v, accelerating at alpha
+    lim._accel = np.concatenate((alpha * u, np.zeros(3)))
+    # the ramp's deadline: its stop time plus one watchdog period (we_filter.stage.stop)
+    deadline = T0 + lim.stop_time_ns() + 10 * MS
+    prev_accel, t = lim.accel, T0
+    dt = period / 1e9
+    while t < deadline:
+        out = lim.step(np.zeros(6), t).command
+        accel = lim.accel
+        assert vector_norm(accel[:3]) <= a * (1 + 1e-9)
+        assert vector_norm(accel[:3] - prev_accel[:3]) <= j * dt * (1 + 1e-9) + 1e-12
+        prev_accel = accel
+        if not out.any():
+            break
+        t += period
+    assert not out.any(), f"still {out[:3]} at the deadline"
+    assert vector_norm(prev_accel[:3]) <= j * dt * (1 + 1e-9) + 1e-12  # at rest, it ends

@@ -220,7 +220,7 @@ class Channel:
         step = self.limiter.propose(target[self._limited], now_ns)
         command = target.copy()
         command[self._limited] = TWIST.clamp(step.command, config)[0]
-        return LimitedCommand(command, step.limited)
+        return LimitedCommand(command, step.limited, step.accel)
 
     def record(self, command: FloatArray, now_ns: int) -> None:
         """Remember ``command`` as sent at ``now_ns``: the limiter's reference, and the filter's
@@ -234,12 +234,17 @@ class Channel:
         """When the limiter recorded the last command sent (None: no limiter, or nothing yet)."""
         return None if self.limiter is None else self.limiter.time_ns
 
-    def stop_time_ns(self, command: FloatArray | None = None) -> int | None:
-        """Time (ns, rounded up) a stop ramp from ``command`` (default: the last one sent) takes
-        at the current limits; None without a limiter (a stop is then one zero)."""
+    def stop_time_ns(
+        self, command: FloatArray | None = None, accel: FloatArray | None = None
+    ) -> int | None:
+        """Time (ns, rounded up) a stop ramp from ``command`` reached with ``accel`` (the
+        limited part's; default: the last command sent and its acceleration) takes at the
+        current limits; None without a limiter (a stop is then one zero)."""
         if self.limiter is None:
             return None
-        return self.limiter.stop_time_ns(None if command is None else self.limited_part(command))
+        if command is None:
+            return self.limiter.stop_time_ns()
+        return self.limiter.stop_time_ns(self.limited_part(command), accel)
 
     def ramp_step(self, now_ns: int, deadline_ns: int | None) -> FloatArray:
         """The next command of a stop ramp whose deadline is ``deadline_ns``: the limited part one

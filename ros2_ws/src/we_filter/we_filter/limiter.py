@@ -22,6 +22,14 @@ sent before: the arm is at rest, ``c_prev = 0``) takes ``dt = MAX_STEP_S``; a cl
 gives ``dt = 0`` for that step (no change) and the clock's new value becomes the reference. A limit
 of 0 turns that part's rate limit off.
 
+Jerk limit (``j_lin`` m/s³, ``j_ang`` rad/s³; 0: off; only on a part with an acceleration
+limit). The limiter also keeps the acceleration of the last step, ``a_prev = (c_prev - c_prev2) /
+dt`` (zero at rest, after :meth:`TwistRateLimiter.reset` and after a silence longer than
+:data:`MAX_STEP_S`), and bounds its change: ``‖a - a_prev‖ <= j · dt`` with ``‖a‖ <= a_max``
+(:func:`jerk_limited_change`). A stop from speed ``v`` then follows an S-curve and takes
+``v / a + a / j`` when ``v >= a² / j``, else ``2 sqrt(v / j)`` (:func:`stop_time_part_s`), the time
+the session's stop ramps and early stops use (:meth:`RateLimits.stop_time_s`).
+
 Extreme values. Every function here takes any finite input, subnormal or near the largest float,
 without overflow, NaN or a numpy warning: norms and norm clamps are
 :func:`we_common.geometry.vector_norm` and :func:`we_common.geometry.clamp_norm` (no intermediate
@@ -51,7 +59,9 @@ __all__ = [
     "LimitedCommand",
     "RateLimits",
     "TwistRateLimiter",
+    "jerk_limited_change",
     "limit_change",
+    "stop_time_part_s",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -111,47 +121,140 @@ def limit_change(previous: npt.ArrayLike, target: npt.ArrayLike, max_change: flo
 
 @dataclass(frozen=True, slots=True)
 class RateLimits:
-    """Acceleration limits of a twist: ``linear`` (m/s²) and ``angular`` (rad/s²); 0 turns off.
+    """Acceleration limits of a twist: ``linear`` (m/s²) and ``angular`` (rad/s²), and jerk
+    limits ``linear_jerk`` (m/s³) and ``angular_jerk`` (rad/s³); 0 turns a limit off. A jerk limit
+    acts only on a part whose acceleration is limited.
 
-    Raises :class:`WEFilterError` for a negative or non-finite limit.
+    Raises :class:`WEFilterError` for a negative or non-finite limit, or a jerk limit on a part
+    without an acceleration limit.
     """
 
     linear: float = 0.0
     angular: float = 0.0
+    linear_jerk: float = 0.0
+    angular_jerk: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("linear", "angular"):
+        for name in ("linear", "angular", "linear_jerk", "angular_jerk"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
                 raise WEFilterError(f"rate limit {name}={value!r} must be a finite number >= 0")
+        for name in ("linear", "angular"):
+            if getattr(self, f"{name}_jerk") > 0.0 and getattr(self, name) == 0.0:
+                raise WEFilterError(
+                    f"rate limit {name}_jerk={getattr(self, f'{name}_jerk')!r} needs an "
+                    f"acceleration limit: {name} is 0 (off)"
+                )
 
     @property
     def enabled(self) -> bool:
         """True when at least one part is rate limited."""
         return self.linear > 0.0 or self.angular > 0.0
 
-    def stop_time_s(self, twist: npt.ArrayLike) -> float:
-        """Time (s) a stop ramp from ``twist`` to zero takes at these limits: the larger of
-        ``‖v‖ / linear`` and ``‖ω‖ / angular``; a part without a limit stops at once (0 s)."""
-        vec = np.asarray(twist, dtype=np.float64)
+    def parts(self) -> tuple[tuple[slice, float, float], ...]:
+        """``(slice, acceleration limit, jerk limit)`` of the linear and the angular part."""
+        return (
+            (slice(0, 3), self.linear, self.linear_jerk),
+            (slice(3, 6), self.angular, self.angular_jerk),
+        )
+
+    def stop_time_s(self, twist: npt.ArrayLike, accel: npt.ArrayLike | None = None) -> float:
+        """Time (s) a stop ramp from ``twist`` to zero takes at these limits: the largest over the
+        parts of :func:`stop_time_part_s` (``‖v‖ / a`` without a jerk limit); a part without a
+        limit stops at once (0 s). ``accel`` (default zero) is the acceleration (m/s², rad/s²)
+        the twist was reached with: under a jerk limit it must first be taken back."""
+        vec = np.asarray(twist, dtype=np.float64).reshape(6)
+        acc = np.zeros(6) if accel is None else np.asarray(accel, dtype=np.float64).reshape(6)
         times = [0.0]
-        for part, limit in ((vec[:3], self.linear), (vec[3:], self.angular)):
+        for part, limit, jerk in self.parts():
             if limit > 0.0:
-                times.append(vector_norm(part) / limit)
+                times.append(
+                    stop_time_part_s(vector_norm(vec[part]), limit, jerk, vector_norm(acc[part]))
+                )
         return max(times)
 
-    def stop_time_ns(self, twist: npt.ArrayLike) -> int:
+    def stop_time_ns(self, twist: npt.ArrayLike, accel: npt.ArrayLike | None = None) -> int:
         """:meth:`stop_time_s` in integer nanoseconds, rounded up (never shorter than the ramp)."""
-        return math.ceil(self.stop_time_s(twist) * 1e9)
+        return math.ceil(self.stop_time_s(twist, accel) * 1e9)
+
+
+def stop_time_part_s(
+    speed: float, accel_limit: float, jerk_limit: float, accel: float = 0.0
+) -> float:
+    """Time (s) to stop from ``speed`` with acceleration limit ``a`` > 0 and jerk limit ``j``
+    (0: none), starting at acceleration magnitude ``accel`` (taken, to be safe, as pointing
+    along the motion).
+
+    Without a jerk limit ``speed / a``. With one, from zero acceleration, the S-curve:
+    ``v / a + a / j`` when ``v >= a² / j`` (the deceleration reaches ``a``), else
+    ``2 sqrt(v / j)``. From an acceleration ``α`` along the motion, it first takes ``α / j`` to
+    bring it to zero, during which the speed grows by ``α² / (2 j)``.
+    """
+    if jerk_limit <= 0.0:
+        return speed / accel_limit
+    alpha = min(accel, accel_limit)
+    v = speed + alpha * alpha / (2.0 * jerk_limit)
+    if v >= accel_limit * accel_limit / jerk_limit:
+        scurve = v / accel_limit + accel_limit / jerk_limit
+    else:
+        scurve = 2.0 * math.sqrt(v / jerk_limit)
+    return alpha / jerk_limit + scurve
+
+
+def jerk_limited_change(
+    previous: FloatArray, accel: FloatArray, target: FloatArray, accel_limit: float,
+    jerk_limit: float, dt: float,
+) -> FloatArray:  # fmt: skip
+    """The next velocity from ``previous`` towards ``target`` over ``dt`` (s), when the previous
+    step's acceleration was ``accel``: the new acceleration ``a_k`` keeps
+    ``‖a_k‖ <= accel_limit`` and ``‖a_k - accel‖ <= jerk_limit · dt``.
+
+    It points at the target when the jerk bound allows it (a stop then stays on its straight
+    line), with the largest magnitude ``s`` from which the rest of the change can still be braked
+    at the jerk limit without overshoot: ``s² / (2 j) + s · dt <= ‖target - previous‖``. A step
+    that reaches the target ends on it exactly. Where the jerk bound cannot point it at the
+    target (an acceleration across the direction of the change), the acceleration turns
+    towards it by ``jerk_limit · dt``.
+    """
+    if dt <= 0.0:
+        return previous.copy()
+    if (previous == target).all():
+        return target.copy()  # at the target it stays: the acceleration ends
+    error = target - previous
+    distance = vector_norm(error)
+    step_jerk = jerk_limit * dt
+    # Largest braking-safe magnitude towards the target (positive root of the condition above).
+    wanted = min(
+        accel_limit, -step_jerk + math.sqrt(step_jerk * step_jerk + 2.0 * jerk_limit * distance)
+    )
+    if distance > 0.0:
+        direction = error / distance
+        along = float(accel @ direction)
+        across = vector_norm(accel - along * direction)
+        if across <= step_jerk:
+            reach = math.sqrt(max(step_jerk * step_jerk - across * across, 0.0))
+            low, high = along - reach, min(along + reach, accel_limit)
+            size = min(max(wanted, low), high)
+            # The last step: it lands on the target with an acceleration the next step can end.
+            if low <= distance / dt <= min(high, step_jerk):
+                return target.copy()
+            return previous + (size * dt) * direction
+        desired = direction * wanted
+    else:
+        desired = np.zeros_like(accel)  # pragma: no cover (the target was returned above)
+    new_accel = clamp_norm(limit_change(accel, desired, step_jerk), accel_limit)
+    return previous + new_accel * dt
 
 
 @dataclass(frozen=True, slots=True)
 class LimitedCommand:
-    """One step of :class:`TwistRateLimiter`: the command to send, and whether the limit changed
-    it (``limited``: the command is not the target)."""
+    """One step of :class:`TwistRateLimiter`: the command to send, whether the limit changed it
+    (``limited``: the command is not the target), and the acceleration sending it means
+    (``accel``, the limiter's part; None where no limiter proposed it)."""
 
     command: FloatArray
     limited: bool
+    accel: FloatArray | None = None
 
 
 class TwistRateLimiter:
@@ -171,12 +274,20 @@ class TwistRateLimiter:
     def reset(self) -> None:
         """Back to rest: the last command is zero and there is no previous time."""
         self._command: FloatArray = np.zeros(6)
+        self._accel: FloatArray = np.zeros(6)
         self._time_ns: int | None = None
 
     @property
     def command(self) -> FloatArray:
         """The last command sent (a copy; zeros before the first)."""
         return self._command.copy()
+
+    @property
+    def accel(self) -> FloatArray:
+        """The acceleration of the last step (m/s², rad/s²; a copy; zeros at rest): the change of
+        the command over the step's interval :meth:`step_s`, each part within its limit; the
+        jerk limit bounds its change."""
+        return self._accel.copy()
 
     @property
     def time_ns(self) -> int | None:
@@ -194,14 +305,47 @@ class TwistRateLimiter:
         (the caller decides whether to send it, then records what it sent)."""
         goal = np.asarray(target, dtype=np.float64).reshape(6)
         dt = self.step_s(now_ns)
+        accel = self._accel_before(now_ns)
         parts = []
-        for part, limit in ((slice(0, 3), self.limits.linear), (slice(3, 6), self.limits.angular)):
-            if limit > 0.0:
+        for part, limit, jerk in self.limits.parts():
+            if limit > 0.0 and jerk > 0.0:
+                parts.append(
+                    jerk_limited_change(
+                        self._command[part], accel[part], goal[part], limit, jerk, dt
+                    )
+                )
+            elif limit > 0.0:
                 parts.append(limit_change(self._command[part], goal[part], limit * dt))
             else:
                 parts.append(goal[part].copy())
         command = np.concatenate(parts)
-        return LimitedCommand(command, bool((command != goal).any()))
+        return LimitedCommand(
+            command, bool((command != goal).any()), self._accel_of(command, now_ns)
+        )
+
+    def _accel_before(self, now_ns: int) -> FloatArray:
+        """The acceleration the step at ``now_ns`` starts from: the last step's, or zero after a
+        silence longer than :data:`MAX_STEP_S` (the command was held: the arm is not
+        accelerating)."""
+        if self._time_ns is None or now_ns - self._time_ns > self._max_step_ns:
+            return np.zeros(6)
+        return self._accel
+
+    def _accel_of(self, command: FloatArray, now_ns: int) -> FloatArray:
+        """The acceleration of sending ``command`` at ``now_ns``: its change over
+        :meth:`step_s`, each part clamped to its acceleration limit (a velocity clamp or a
+        deadline's zero may step further); unchanged for a step of no time (a clock that went
+        back)."""
+        dt = self.step_s(now_ns)
+        if dt <= 0.0:
+            return self._accel.copy()
+        with np.errstate(over="ignore", invalid="ignore"):
+            accel = (np.asarray(command, dtype=np.float64).reshape(6) - self._command) / dt
+        accel = np.where(np.isfinite(accel), accel, 0.0)
+        for part, limit, _ in self.limits.parts():
+            if limit > 0.0:
+                accel[part] = clamp_norm(accel[part], limit)
+        return accel
 
     def step(self, target: npt.ArrayLike, now_ns: int) -> LimitedCommand:
         """The command to send at ``now_ns`` for ``target`` (a finite ``(6,)`` twist), remembered
@@ -213,10 +357,17 @@ class TwistRateLimiter:
     def record(self, command: npt.ArrayLike, now_ns: int) -> None:
         """Remember ``command`` as sent at ``now_ns`` (when the caller sent something else than
         :meth:`step` gave: a velocity clamp, a stop deadline)."""
-        self._command = np.array(command, dtype=np.float64).reshape(6)
+        sent = np.array(command, dtype=np.float64).reshape(6)
+        self._accel = self._accel_of(sent, now_ns)
+        self._command = sent
         self._time_ns = int(now_ns)
 
-    def stop_time_ns(self, command: npt.ArrayLike | None = None) -> int:
+    def stop_time_ns(
+        self, command: npt.ArrayLike | None = None, accel: npt.ArrayLike | None = None
+    ) -> int:
         """Time (ns, rounded up) a stop ramp takes at the current limits from ``command``
-        (default: the last command sent)."""
-        return self.limits.stop_time_ns(self._command if command is None else command)
+        reached with ``accel`` (default: the last command sent and its acceleration; a
+        ``command`` without ``accel``: from zero acceleration)."""
+        if command is None:
+            return self.limits.stop_time_ns(self._command, self._accel)
+        return self.limits.stop_time_ns(command, accel)

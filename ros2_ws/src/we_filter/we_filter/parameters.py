@@ -6,10 +6,12 @@ ParameterSpec` (name, ROS type, default, range or choices, meaning). The node de
 arguments with :func:`check_parameter`, which applies the same type and range rules as rclpy
 Jazzy (a DOUBLE refuses an int, range endpoints pass with relative tolerance 1e-6) and raises
 :class:`~we_filter.errors.WEFilterError`. :class:`FilterSessionConfig` is the frozen result.
-Beyond each value's own range it refuses a pair of speed and acceleration limits whose stop ramp
-(``max_linear / max_linear_accel``, likewise angular) would exceed
-:data:`~we_filter.limiter.MAX_STOP_RAMP_S`; the session's constructor validates it further by
-building the filters (``we_filter.factory.make_filter``).
+Beyond each value's own range it refuses speed, acceleration and jerk limits whose stop ramp
+(``max_linear / max_linear_accel``, likewise angular; with a jerk limit the S-curve's time,
+:func:`~we_filter.limiter.stop_time_part_s`) would exceed
+:data:`~we_filter.limiter.MAX_STOP_RAMP_S`, and a jerk limit without an acceleration limit; the
+session's constructor validates it further by building the filters
+(``we_filter.factory.make_filter``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from we_common.parameters import RANGE_REL_TOL, ParameterSpec
 from we_filter.core import DEFAULT_E_BOUND, DEFAULT_M_H, DEFAULT_M_R, DEFAULT_TOLERANCE
 from we_filter.errors import WEFilterError
 from we_filter.factory import MODES
-from we_filter.limiter import MAX_STOP_RAMP_S, RateLimits
+from we_filter.limiter import MAX_STOP_RAMP_S, RateLimits, stop_time_part_s
 
 __all__ = [
     "NODE_MODES",
@@ -142,9 +144,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "max_linear_jerk",
         "double",
         0.0,
-        "Jerk limit of the output linear velocity (m/s^3); 0: off. At most 13000 m/s^3, twice "
-        "libfranka's Panda limit (6500 m/s^3; FR3 4500 m/s^3). Not yet applied by the output "
-        "limiter: a non-zero value is accepted, checked and logged as not applied.",
+        "Limit on the rate of change of the output linear acceleration (m/s^3): per step, the "
+        "norm of the change of acceleration is at most this times the time since the previous "
+        "command; a stop then follows an S-curve and takes max_linear_accel / max_linear_jerk "
+        "longer. Needs max_linear_accel > 0. 0: off. At most 13000 m/s^3, twice libfranka's "
+        "Panda limit (6500 m/s^3; FR3 4500 m/s^3).",
         (0.0, 13000.0),
     ),
     ParameterSpec(
@@ -152,8 +156,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "double",
         0.0,
         "Jerk limit of the output angular velocity (rad/s^3); 0: off. At most 25000 rad/s^3, "
-        "twice libfranka's Panda limit (12500 rad/s^3; FR3 8500 rad/s^3). Not yet applied, as "
-        "max_linear_jerk.",
+        "twice libfranka's Panda limit (12500 rad/s^3; FR3 8500 rad/s^3). As max_linear_jerk; "
+        "needs max_angular_accel > 0.",
         (0.0, 25000.0),
     ),
     ParameterSpec(
@@ -254,8 +258,9 @@ def check_parameter(name: str, value: Any) -> Any:
 class FilterSessionConfig:
     """The node's parameter values, checked against :data:`PARAMETERS` on construction.
 
-    Also refused (:class:`WEFilterError`): a rate limit under which the stop from the largest
-    allowed speed would take longer than :data:`~we_filter.limiter.MAX_STOP_RAMP_S`.
+    Also refused (:class:`WEFilterError`): rate and jerk limits under which the stop from the
+    largest allowed speed would take longer than :data:`~we_filter.limiter.MAX_STOP_RAMP_S`, and
+    a jerk limit without an acceleration limit.
 
     Built directly, ``mode`` may be any of :data:`SESSION_MODES` (``we_filter.factory.MODES``);
     :meth:`from_parameters` and :meth:`with_changes`, which the node and the replay use, accept
@@ -294,11 +299,26 @@ class FilterSessionConfig:
             ("max_angular", "max_angular_accel", "rad/s", "rad/s^2"),
         ):
             v, a = getattr(self, speed), getattr(self, accel)
-            if a > 0.0 and v > a * MAX_STOP_RAMP_S * (1.0 + RANGE_REL_TOL):
+            jerk = speed + "_jerk"
+            j = getattr(self, jerk)
+            if j > 0.0 and a == 0.0:
+                raise WEFilterError(
+                    f"{jerk} = {j!r} {unit}^3 needs an acceleration limit, but {accel} is 0.0 "
+                    f"(off): set {accel} or set {jerk} to 0.0"
+                )
+            if a > 0.0 and j == 0.0 and v > a * MAX_STOP_RAMP_S * (1.0 + RANGE_REL_TOL):
                 raise WEFilterError(
                     f"a stop from {speed} = {v!r} {unit} at {accel} = {a!r} {accel_unit} would "
                     f"take {v / a:.3g} s, more than {MAX_STOP_RAMP_S} s: raise {accel} to at least "
                     f"{v / MAX_STOP_RAMP_S:.4g}, lower {speed}, or set {accel} to 0.0 (no limit)"
+                )
+            stop_s = stop_time_part_s(v, a, j) if a > 0.0 and j > 0.0 else 0.0
+            if stop_s > MAX_STOP_RAMP_S * (1.0 + RANGE_REL_TOL):
+                raise WEFilterError(
+                    f"a stop from {speed} = {v!r} {unit} at {accel} = {a!r} {accel_unit} and "
+                    f"{jerk} = {j!r} {unit}^3 would take {stop_s:.3g} s (the S-curve: "
+                    f"v/a + a/j, or 2 sqrt(v/j) below v = a^2/j), more than {MAX_STOP_RAMP_S} s: "
+                    f"raise {accel} or {jerk}, lower {speed}, or set {jerk} to 0.0 (no limit)"
                 )
 
     @classmethod
@@ -324,13 +344,20 @@ class FilterSessionConfig:
 
     @property
     def rate_limits(self) -> RateLimits:
-        """The output limiter's limits (``max_linear_accel``, ``max_angular_accel``)."""
-        return RateLimits(self.max_linear_accel, self.max_angular_accel)
+        """The output limiter's limits (``max_linear_accel``, ``max_angular_accel``,
+        ``max_linear_jerk``, ``max_angular_jerk``)."""
+        return RateLimits(
+            self.max_linear_accel, self.max_angular_accel, self.max_linear_jerk,
+            self.max_angular_jerk,
+        )  # fmt: skip
 
     @property
     def stop_ramp_bound_s(self) -> float:
-        """Longest stop ramp (s) these limits allow: from ``max_linear`` and ``max_angular`` to
-        zero, at most :data:`~we_filter.limiter.MAX_STOP_RAMP_S`; 0 with the limiter off."""
+        """Longest stop ramp (s) these limits allow from rest acceleration: from ``max_linear``
+        and ``max_angular`` to zero (the S-curve's time under a jerk limit), at most
+        :data:`~we_filter.limiter.MAX_STOP_RAMP_S`; 0 with the limiter off. A stop begun while
+        accelerating under a jerk limit takes longer (``we_filter.limiter.stop_time_part_s``);
+        the early stop begins that much sooner."""
         return self.rate_limits.stop_time_s([self.max_linear, 0.0, 0.0, self.max_angular, 0.0, 0.0])
 
     def as_parameters(self) -> dict[str, Any]:

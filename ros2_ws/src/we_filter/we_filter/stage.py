@@ -207,7 +207,7 @@ def human_step(
     if clamped:
         ctx.counters["clamped"] += 1
     limited = ch.limit(target, now_ns, cfg)
-    if stops.early_stop_due(ch, timeouts, now_ns, limited.command):
+    if stops.early_stop_due(ch, timeouts, now_ns, limited.command, limited.accel):
         # Sent, this command could not ramp to zero by the input deadline: stop instead.
         return _stop_early(ch, ctx, now_ns, out_stamp, frame)
     if limited.limited:
@@ -262,7 +262,7 @@ def tick(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
         if target is None:
             return NOTHING
         limited = ch.limit(ch.clamp(target, ctx.config)[0], now_ns, ctx.config)
-        if stops.early_stop_due(ch, ctx.timeouts, now_ns, limited.command):
+        if stops.early_stop_due(ch, ctx.timeouts, now_ns, limited.command, limited.accel):
             return _stop_early(ch, ctx, now_ns, now_ns, ch.frame)
         if st.target is not None and not limited.limited:
             st.follow(None)

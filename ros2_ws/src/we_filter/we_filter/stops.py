@@ -20,9 +20,10 @@ ramp has already ended by the deadline they reveal).
 Every ramp (:func:`we_filter.stage.stop`, :func:`we_filter.stage.ramp`; its state in
 :mod:`we_filter.output_state`) is a straight line in each part of the twist and has
 a deadline, its start plus ``max(‖v‖ / max_linear_accel, ‖ω‖ / max_angular_accel) +
-WATCHDOG_PERIOD_S`` (for an early stop, within a period of ``D``): a call at or after it returns
-zero whatever the limiter says (a stalled watchdog). A part without a rate limit (the gripper),
-or a channel with the limiter off, stops with one zero.
+WATCHDOG_PERIOD_S`` (under a jerk limit, each part's S-curve time instead:
+:func:`we_filter.limiter.stop_time_part_s`; for an early stop, within a period of ``D``): a call
+at or after it returns zero whatever the limiter says (a stalled watchdog). A part without a rate
+limit (the gripper), or a channel with the limiter off, stops with one zero.
 
 Times are integer nanoseconds on the session's clock.
 """
@@ -85,11 +86,15 @@ def input_deadline(channel: Channel, timeouts: Timeouts) -> int | None:
 
 
 def early_stop_ns(
-    channel: Channel, timeouts: Timeouts, command: FloatArray | None = None
+    channel: Channel,
+    timeouts: Timeouts,
+    command: FloatArray | None = None,
+    accel: FloatArray | None = None,
 ) -> int | None:
-    """The latest time at which a stop ramp from ``command`` (default: the last command sent)
-    must begin for the command to be exactly zero by the input deadline ``D``:
-    ``D - stop_time_ns(command) - WATCHDOG_PERIOD_NS`` (one watchdog tick of margin). None when
+    """The latest time at which a stop ramp from ``command`` reached with ``accel`` (default: the
+    last command sent, and its acceleration) must begin for the command to be exactly zero by
+    the input deadline ``D``: ``D - stop_time_ns(command) - WATCHDOG_PERIOD_NS`` (one watchdog
+    tick of margin; under a jerk limit the stop time is the S-curve's). None when
     there is nothing to anticipate: no rate limit (a stop is then one zero), a zero twist, or no
     input yet."""
     if not channel.rate_limited:
@@ -97,16 +102,21 @@ def early_stop_ns(
     deadline = input_deadline(channel, timeouts)
     if deadline is None or not channel.limited_part(command).any():
         return None
-    stop_ns = channel.stop_time_ns(command)
+    stop_ns = channel.stop_time_ns(command, accel)
     assert stop_ns is not None
     return deadline - stop_ns - WATCHDOG_PERIOD_NS
 
 
 def early_stop_due(
-    channel: Channel, timeouts: Timeouts, now_ns: int, command: FloatArray | None = None
+    channel: Channel,
+    timeouts: Timeouts,
+    now_ns: int,
+    command: FloatArray | None = None,
+    accel: FloatArray | None = None,
 ) -> bool:
-    """Whether a stop from ``command`` (default: the last one sent) must have begun by now."""
-    begin = early_stop_ns(channel, timeouts, command)
+    """Whether a stop from ``command`` reached with ``accel`` (default: the last one sent) must
+    have begun by now."""
+    begin = early_stop_ns(channel, timeouts, command, accel)
     return begin is not None and now_ns >= begin
 
 

@@ -179,15 +179,10 @@ class WEFilterNode(Node):
             qos_profile_sensor_data,
             event_callbacks=self._subscription_events(False),
         )
-        if config.max_linear_jerk or config.max_angular_jerk:
-            self.get_logger().warning(
-                "max_linear_jerk and max_angular_jerk are checked but not applied yet: the output "
-                "limiter bounds the acceleration only"
-            )
         self.get_logger().info(
             f"filtering in mode {config.mode!r}, frame {config.frame_id or '(first seen)'!r}, "
-            f"output limiter {config.max_linear_accel} m/s^2, {config.max_angular_accel} rad/s^2 "
-            "(0: off)"
+            f"output limiter {config.max_linear_accel} m/s^2, {config.max_angular_accel} rad/s^2, "
+            f"{config.max_linear_jerk} m/s^3, {config.max_angular_jerk} rad/s^3 (0: off)"
         )
 
     @property
