@@ -108,6 +108,19 @@ class _Channel:
             self.filter.reset()
             self.active = False
 
+    def robot_stop(self, outputs, until):
+        """The zero the watchdog sends once the robot input is TIMEOUT_NS old while the channel
+        follows (before ``until``, and not after the dead-man's): no repeat goes past it."""
+        if (
+            self.active
+            and outputs
+            and outputs[-1][2] == "step"
+            and self.robot_time <= self.human_time
+            and until - self.robot_time >= TIMEOUT_NS
+        ):
+            outputs.append((self.robot_time + TIMEOUT_NS, self.zero, "stop"))
+            self.filter.reset()
+
 
 def expected_outputs(bag, mode):
     """The outputs that answer an input, from the core filters stepped on the recorded inputs:
@@ -115,7 +128,8 @@ def expected_outputs(bag, mode):
     stop's zero); and the debug records.
 
     One filter step per human input with the latest robot input (twist and gripper separately);
-    zero (and a filter reset) when the robot input is TIMEOUT_NS old; a human input that is not
+    zero (and a filter reset) when the robot input is TIMEOUT_NS old, at a human input or, while
+    the channel follows, at the robot's deadline itself; a human input that is not
     finite, in another frame or out of order is skipped; the dead-man zero TIMEOUT_NS after the
     last human input of a burst. The repeats and final zeros between them are
     :func:`check_channel`'s. c0 (Eq. 6) is the command sent: with the clamp and the limiter
@@ -127,8 +141,9 @@ def expected_outputs(bag, mode):
     twists, grips, debug = [], [], []
     for rec in read_bag(bag, INPUTS):
         t = rec.log_time_ns
-        twist.deadman(twists, t)
-        grip.deadman(grips, t)
+        for channel, outputs in ((twist, twists), (grip, grips)):
+            channel.robot_stop(outputs, t)
+            channel.deadman(outputs, t)
         if rec.topic.endswith("robot_twist"):
             plain = twist_from_twist_stamped(rec.msg)
             twist.robot, twist.robot_time = plain.twist, min(plain.stamp_ns, t)
@@ -166,8 +181,9 @@ def expected_outputs(bag, mode):
             grips.append((t, res.u_con, "step"))
             debug.append((t, "g", res))
     end = 2**62
-    twist.deadman(twists, end)
-    grip.deadman(grips, end)
+    for channel, outputs in ((twist, twists), (grip, grips)):
+        channel.robot_stop(outputs, end)
+        channel.deadman(outputs, end)
     return twists, grips, debug
 
 

@@ -261,12 +261,15 @@ def test_replay_publishes_the_deadman_zero_during_a_pause(tmp_path, limiter):
     deadman = [t - MS + 200 * MS for t in steps]
     stale = [*final_zeros(steps[2]), *final_zeros(steps[3])]
     if limiter == "off":
-        # Without the limiter the robot's deadline stops nothing before the next human step:
-        # the step at 305 ms is repeated until its dead-man zero.
+        # Without the limiter nothing anticipates the robot's deadline, so the watchdog stops at
+        # it: the step at 305 ms is repeated until the robot's deadline (its stream ends at
+        # 150 ms, robot_timeout_s 0.2), whose zero goes out on three ticks; the dead-man at
+        # 504 ms then commits without another zero. No repeat goes past the robot's deadline.
+        robot_deadline = T0 + 150 * MS + 200 * MS
         assert times == [steps[0], *repeats(steps[0], deadman[0]), *final_zeros(deadman[0]),
-                         steps[1], *repeats(steps[1], deadman[1]), *final_zeros(deadman[1]),
-                         *stale]  # fmt: skip
-        assert zeros == [*final_zeros(deadman[0]), *final_zeros(deadman[1]), *stale]
+                         steps[1], *repeats(steps[1], robot_deadline),
+                         *final_zeros(robot_deadline), *stale]  # fmt: skip
+        assert zeros == [*final_zeros(deadman[0]), *final_zeros(robot_deadline), *stale]
         return
     # With the limiter a stop from a moving command ends by the first input deadline: the
     # human one for the step at 5 ms (after its repeats), the robot's (150 + 200 ms) for the
@@ -399,15 +402,16 @@ def test_float64_gripper_topics_are_filtered(tmp_path):
             if r.topic == "/teleop/filtered_gripper"]  # fmt: skip
     ref = make_filter("mda", dof=1)
     steps = [ref.step([0.03], [0.02]).u_con[0], ref.step([-0.01], [0.02]).u_con[0]]
-    # The second command repeated until the dead-man (200 ms after it), whose zero goes out on
-    # three ticks.
-    deadman = T0 + 2 * MS + 200 * MS
-    again = repeats(T0 + 2 * MS, deadman)
+    # The second command repeated until the robot gripper's deadline (200 ms after its only
+    # input, before the dead-man's 200 ms after the human one), whose zero goes out on three
+    # ticks.
+    robot_deadline = T0 + 200 * MS
+    again = repeats(T0 + 2 * MS, robot_deadline)
     assert grip == [
         (T0 + MS, steps[0]),
         (T0 + 2 * MS, steps[1]),
         *((t, steps[1]) for t in again),
-        *((t, 0.0) for t in final_zeros(deadman)),
+        *((t, 0.0) for t in final_zeros(robot_deadline)),
     ]
     assert len(again) == 3
 

@@ -163,6 +163,20 @@ def test_stale_robot_twist_publishes_zero():
     assert stale.events[0].level == "warn"
 
 
+def test_no_repeat_is_sent_past_the_robot_deadline_the_watchdog_stops_there():
+    # Limiter off: nothing anticipates the robot's deadline, so the watchdog must stop at it.
+    s = primed(mode="passthrough", robot_timeout_s=0.1, human_timeout_s=0.5)
+    s.on_human_twist(tw(T0 + 30 * MS), T0 + 30 * MS)
+    assert s.deadline_ns() == T0 + 80 * MS  # the repeat, before the robot deadline
+    np.testing.assert_array_equal(s.tick(T0 + 80 * MS).twist.twist, H)
+    assert s.deadline_ns() == T0 + 100 * MS  # the robot deadline, before the next repeat
+    stop = s.tick(T0 + 100 * MS)
+    np.testing.assert_array_equal(stop.twist.twist, np.zeros(6))
+    assert s.counters["stale_robot"] == 1
+    later = [s.tick(t).twist for t in range(T0 + 110 * MS, T0 + 600 * MS, WATCHDOG_NS)]
+    assert all(out is None or not out.twist.any() for out in later)
+
+
 def test_robot_staleness_is_measured_from_its_stamp_not_its_arrival():
     s = session(mode="passthrough", robot_timeout_s=0.1)
     s.on_robot_twist(tw(T0 - 150 * MS, R), T0)  # arrives late
@@ -276,7 +290,8 @@ def test_deadman_resumes_with_the_next_fresh_human_twist():
 
 
 def test_deadman_reports_its_deadline():
-    s = primed(mode="passthrough", human_timeout_s=0.25, max_output_gap_s=1.0)
+    # The robot twist stays fresh past the dead-man's deadline: the dead-man is due first.
+    s = primed(mode="passthrough", human_timeout_s=0.25, robot_timeout_s=5.0, max_output_gap_s=1.0)
     assert s.deadline_ns() is None
     s.on_human_twist(tw(T0 + MS), T0 + 2 * MS)
     assert s.deadline_ns() == T0 + MS + 250 * MS

@@ -175,15 +175,8 @@ def human_step(
 
     ch.human_time = human_time
     ch.frame = frame
-    if ch.robot is None or now_ns - ch.robot_time >= timeouts.robot_ns:  # type: ignore[operator]
-        ctx.counters["stale_robot"] += 1
-        state = "missing" if ch.robot is None else "stale"
-        events = ctx.event(
-            now_ns, "warn", f"stale_robot {ch.name}",
-            f"robot {ch.name} input {state} (robot_timeout_s {cfg.robot_timeout_s}): stopping",
-        )  # fmt: skip
-        out = stop(ch, ctx, Event.ROBOT_STALE, now_ns, out_stamp, frame)
-        return _merge(out, events=events)
+    if _robot_stale(ch, ctx, now_ns):
+        return _stale_robot_stop(ch, ctx, now_ns, out_stamp, frame)
     deadline = stops.input_deadline(ch, timeouts)
     if st.early_for is not None and deadline is not None and deadline <= st.early_for:
         # The input the early stop was begun for is still the one due first: it goes on.
@@ -231,6 +224,24 @@ def human_step(
     )  # fmt: skip
 
 
+def _robot_stale(ch: Channel, ctx: Context, now_ns: int) -> bool:
+    return ch.robot is None or now_ns - ch.robot_time >= ctx.timeouts.robot_ns  # type: ignore[operator]
+
+
+def _stale_robot_stop(
+    ch: Channel, ctx: Context, now_ns: int, stamp_ns: int, frame: str
+) -> SessionOutput:
+    """The robot input is missing or ``robot_timeout_s`` old: stop (``stale_robot``), never
+    the unfiltered human command."""
+    ctx.counters["stale_robot"] += 1
+    state = "missing" if ch.robot is None else "stale"
+    events = ctx.event(
+        now_ns, "warn", f"stale_robot {ch.name}",
+        f"robot {ch.name} input {state} (robot_timeout_s {ctx.config.robot_timeout_s}): stopping",
+    )  # fmt: skip
+    return _merge(stop(ch, ctx, Event.ROBOT_STALE, now_ns, stamp_ns, frame), events=events)
+
+
 # ---------------------------------------------------------------------- the watchdog
 
 
@@ -256,6 +267,10 @@ def tick(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
     if st.ramping:
         return ramp(ch, ctx, now_ns, now_ns, ch.frame)
     if st.state is State.FOLLOWING:
+        if _robot_stale(ch, ctx, now_ns):
+            # Without the limiter nothing anticipates the robot's deadline: a repeat past it
+            # would keep a driver moving on a planner input nobody gives any more.
+            return _stale_robot_stop(ch, ctx, now_ns, now_ns, ch.frame)
         target = st.target
         if target is None and _repeat_due(ch, ctx, now_ns):
             target = st.command
@@ -296,6 +311,8 @@ def due_times(ch: Channel, ctx: Context) -> list[int]:
         return [min(step, st.stop_deadline)]
     if st.active and ch.human_time is not None:
         times.append(ch.human_time + timeouts.human_ns)
+    if st.state is State.FOLLOWING and ch.robot_time is not None:
+        times.append(ch.robot_time + timeouts.robot_ns)
     if st.state is State.FOLLOWING and sent is not None:
         times.append(sent + (WATCHDOG_PERIOD_NS if st.target is not None else ctx.gap_ns))
         if (begin := stops.early_stop_ns(ch, timeouts)) is not None:
