@@ -34,7 +34,7 @@ $(STAMP): requirements.txt constraints.txt requirements-mediapipe.txt $(SETUPS)
 # Shared control, live and then offline (at most 3 minutes on 2 cores after set-up):
 # 1. two live WE episodes over ROS: the simulated operator, robot_policy, we_filter and sim_robot
 #    as separate processes, episode after episode (one progress line each: outcome, duration,
-#    Eq. 7, Eq. 8); out/demo/live: episodes.mp4 (sim_robot's camera), plots/episode_<n>.png,
+#    Eq. 7, Eq. 8); out/demo/live: episodes.mp4 (rendered from the bag), plots/episode_<n>.png,
 #    summary.json, bag/, logs/;
 # 2. the offline comparison of we, mda and passthrough, 10 episodes each, sim_robot's 60 s time
 #    limit; out/demo/offline: table.md (printed last), summary.json, figures.
