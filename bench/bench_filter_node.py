@@ -69,6 +69,7 @@ from we_bringup.pipeline import PIPELINE  # noqa: E402
 from we_bringup.runner import node_command  # noqa: E402
 from we_common.geometry import clamp_norm  # noqa: E402
 from we_filter.factory import make_filter  # noqa: E402
+from we_filter.messages import MessageBuilder  # noqa: E402
 from we_filter.parameters import PARAMETERS, FilterSessionConfig  # noqa: E402
 from we_filter.session import FilterSession  # noqa: E402
 from we_filter.stamped import StampedTwist  # noqa: E402
@@ -79,6 +80,7 @@ STEPS = 5000
 WARMUP = 300
 REPEATS = 3
 FRAME = "panda_link0"
+BUILDER = MessageBuilder.for_rclpy()
 GOAL_MESSAGES_PER_S = 1000
 GOAL_P99_US = 1000
 
@@ -405,12 +407,8 @@ def _stamp_ns(msg) -> int:
 
 
 def _twist(vec, stamp_ns: int) -> TwistStamped:
-    msg = TwistStamped()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    msg.header.frame_id = FRAME
-    msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(v) for v in vec[:3])
-    msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z = (float(v) for v in vec[3:])
-    return msg
+    # The node's own builder: the bench publishes exactly what the pipeline's nodes do.
+    return BUILDER.twist_stamped(StampedTwist(stamp_ns, FRAME, np.asarray(vec, dtype=float)))
 
 
 def _wait(predicate, bound_s: float) -> bool:

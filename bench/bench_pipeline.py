@@ -59,8 +59,11 @@ from we_bringup.runner import (  # noqa: E402
     ProcessGroup,
     node_command,
 )
+from we_filter.messages import MessageBuilder  # noqa: E402
+from we_filter.stamped import StampedTwist  # noqa: E402
 
 FRAME = "panda_link0"
+BUILDER = MessageBuilder.for_rclpy()
 SEED = 20240613
 CONTROL_HZ = 60.0  # sim_robot.yaml: one ee_pose per control tick
 FILTER_RUNS = ((60.0, 600, "60hz"), (1000.0, 3000, "1khz"))  # (rate, human twists, label)
@@ -130,12 +133,8 @@ RELAY_SCRIPT = Path(__file__).with_name("plain_relay.py")
 
 
 def twist(vec: np.ndarray, stamp: int) -> TwistStamped:
-    msg = TwistStamped()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-    msg.header.frame_id = FRAME
-    msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(v) for v in vec[:3])
-    msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z = (float(v) for v in vec[3:])
-    return msg
+    # The node's own builder: the bench publishes exactly what the pipeline's nodes do.
+    return BUILDER.twist_stamped(StampedTwist(stamp, FRAME, np.asarray(vec, dtype=float)))
 
 
 def filter_command() -> ProcessCommand:
