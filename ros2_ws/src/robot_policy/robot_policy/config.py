@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import partial
 from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from we_common.checks import finite_number, finite_vector
+from we_common.checks import finite_array, finite_number, finite_vector
 from we_common.geometry import vector_norm
 from we_common.scene_layout import GRIPPER_DOWN_XYZW, PICK_POSITION, PLACE_POSITION
 
@@ -60,12 +60,7 @@ _NON_NEGATIVE = ("closed_width", "tool_length", "min_goal_height")
 
 def as_unit_quaternion(name: str, quaternion: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """``quaternion`` (x, y, z, w) normalised, or ``PolicyError`` naming ``name``."""
-    try:
-        q = np.asarray(quaternion, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise PolicyError(f"{name} must be a quaternion (x, y, z, w), got {quaternion!r}") from err
-    if q.shape != (4,) or not np.all(np.isfinite(q)):
-        raise PolicyError(f"{name} must be a finite quaternion (x, y, z, w), got {quaternion!r}")
+    q = finite_array(name, quaternion, (4,), PolicyError, "a finite quaternion (x, y, z, w)")
     norm = vector_norm(q)
     if norm < 1e-6:
         raise PolicyError(f"{name} must be a unit quaternion, got norm {norm:.3g}: {quaternion!r}")
@@ -74,12 +69,8 @@ def as_unit_quaternion(name: str, quaternion: npt.ArrayLike) -> npt.NDArray[np.f
     return unit / vector_norm(unit)
 
 
-def _finite(name: str, value: Any) -> float:
-    return finite_number(name, value, PolicyError)
-
-
-def _vector(name: str, value: Any, size: int) -> tuple[float, ...]:
-    return finite_vector(name, value, size, PolicyError)
+_finite = partial(finite_number, error=PolicyError)
+_vector = partial(finite_vector, error=PolicyError)
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3
 from std_msgs.msg import Float64, Header
+from we_common.checks import finite_array
 from we_common.interfaces import BASE_FRAME
 
 from robot_policy.errors import PolicyError
@@ -55,12 +55,7 @@ def action_msgs(action: npt.ArrayLike, now_ns: int) -> tuple[TwistStamped, Float
 
     ``PolicyError`` for anything but 7 finite numbers: no malformed command is ever built.
     """
-    try:
-        u = np.asarray(action, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise PolicyError(f"action {action!r} is not 7 numbers") from err
-    if u.shape != (7,) or not np.all(np.isfinite(u)):
-        raise PolicyError(f"action {u.tolist()} is not 7 finite numbers")
+    u = finite_array("action", action, (7,), PolicyError)
     vx, vy, vz, wx, wy, wz, g = (float(a) for a in u)
     twist = TwistStamped(
         header=Header(stamp=stamp_msg(now_ns), frame_id=BASE_FRAME),

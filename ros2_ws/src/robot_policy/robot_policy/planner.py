@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from we_common.checks import instance_of, int_at_least
 from we_common.geometry import orientation_error, proportional_twist, vector_norm
 
 from robot_policy.config import PlannerConfig, as_unit_quaternion
@@ -68,9 +69,7 @@ class Planner:
     """Stateful phase machine; ``step`` is called at the control rate with the measured state."""
 
     def __init__(self, config: PlannerConfig | None = None) -> None:
-        self._config = config if config is not None else PlannerConfig()
-        if not isinstance(self._config, PlannerConfig):
-            raise PolicyError(f"config must be a PlannerConfig, got {type(config).__name__}")
+        self._config = instance_of("config", config, PlannerConfig, PolicyError, PlannerConfig)
         self.reset()
 
     @property
@@ -96,10 +95,8 @@ class Planner:
     def reset(self, seed: int | None = None) -> None:
         """New episode: draw the goal noise from ``seed`` (default: the configured seed)."""
         config = self._config
-        seed = config.seed if seed is None else seed
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise PolicyError(f"seed must be a non-negative int, got {seed!r}")
-        rng = np.random.default_rng(int(seed))
+        seed = int_at_least("seed", config.seed if seed is None else seed, 0, PolicyError)
+        rng = np.random.default_rng(seed)
         noise = config.goal_noise
         self._pick = np.asarray(config.pick_position) + rng.uniform(-noise, noise, 3)
         self._place = np.asarray(config.place_position) + rng.uniform(-noise, noise, 3)

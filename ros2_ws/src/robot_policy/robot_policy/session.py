@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from we_common.checks import Verdict
+from we_common.checks import Verdict, instance_of
 from we_common.interfaces import BASE_FRAME
 
 from robot_policy.errors import PolicyError
@@ -54,9 +54,9 @@ class PolicySession:
 
     def __init__(self, planner: Planner, config: PolicySessionConfig | None = None) -> None:
         self._planner = planner
-        self._config = config if config is not None else PolicySessionConfig()
-        if not isinstance(self._config, PolicySessionConfig):
-            raise PolicyError(f"config must be a PolicySessionConfig, got {type(config).__name__}")
+        self._config = instance_of(
+            "config", config, PolicySessionConfig, PolicyError, PolicySessionConfig
+        )
         self._position: npt.NDArray[np.float64] | None = None
         self._orientation: npt.NDArray[np.float64] | None = None
         self._opening: float | None = None

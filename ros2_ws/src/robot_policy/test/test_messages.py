@@ -45,5 +45,5 @@ def test_stamps_are_those_of_rclpy(now_ns):
     "action", [ACTION[:6], (*ACTION[:6], math.nan), (math.inf, *ACTION[1:]), "fast"]
 )
 def test_an_action_that_is_not_7_finite_numbers_is_refused(action):
-    with pytest.raises(PolicyError, match="action .* is not 7"):
+    with pytest.raises(PolicyError, match="action must be 7 finite numbers"):
         action_msgs(action, 0)

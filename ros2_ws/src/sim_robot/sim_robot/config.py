@@ -9,10 +9,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from functools import partial
 
 from we_common import scene_layout
-from we_common.checks import finite_number, finite_vector, non_negative_number, positive_number
+from we_common.checks import (
+    finite_number,
+    finite_vector,
+    int_at_least,
+    non_negative_number,
+    positive_number,
+)
 from we_common.interfaces import BASE_FRAME
 from we_common.scene_layout import GRIPPER_DOWN_XYZW
 
@@ -33,20 +39,10 @@ CAMERA_SIZE_RANGE = (8, 1024)
 """Inclusive range (px) of the camera image's width and height."""
 
 
-def _finite(name: str, value: Any) -> float:
-    return finite_number(name, value, SimRobotError)
-
-
-def _positive(name: str, value: Any) -> float:
-    return positive_number(name, value, SimRobotError)
-
-
-def _non_negative(name: str, value: Any) -> float:
-    return non_negative_number(name, value, SimRobotError)
-
-
-def _vector(name: str, value: Any, size: int) -> tuple[float, ...]:
-    return finite_vector(name, value, size, SimRobotError)
+_finite = partial(finite_number, error=SimRobotError)
+_positive = partial(positive_number, error=SimRobotError)
+_non_negative = partial(non_negative_number, error=SimRobotError)
+_vector = partial(finite_vector, error=SimRobotError)
 
 
 @dataclass(frozen=True)
@@ -208,8 +204,7 @@ class SimConfig:
     camera: CameraConfig = field(default_factory=CameraConfig)
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise SimRobotError(f"seed must be a non-negative int, got {self.seed!r}")
+        object.__setattr__(self, "seed", int_at_least("seed", self.seed, 0, SimRobotError))
         if (
             isinstance(self.solver_iterations, bool)
             or not isinstance(self.solver_iterations, int)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import pybullet as p
+from we_common.checks import instance_of, int_at_least
 from we_common.geometry import clamp_norm
 
 from sim_robot.arm import PandaArm
@@ -49,9 +50,7 @@ class PandaSim:
     """The Panda, its scene and task monitor, advanced one control tick at a time."""
 
     def __init__(self, config: SimConfig | None = None) -> None:
-        self._config = config if config is not None else SimConfig()
-        if not isinstance(self._config, SimConfig):
-            raise SimRobotError(f"config must be a SimConfig, got {type(config).__name__}")
+        self._config = instance_of("config", config, SimConfig, SimRobotError, SimConfig)
         self._client = p.connect(p.GUI if self._config.gui else p.DIRECT)
         if self._client < 0:
             raise SimRobotError("could not connect to a PyBullet physics server")
@@ -92,9 +91,7 @@ class PandaSim:
         restored, then the seed's object yaw and arm jitter applied; a few ticks let it settle."""
         self._require_open()
         seed = self._config.seed if seed is None else seed
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise SimRobotError(f"seed must be a non-negative int, got {seed!r}")
-        self._seed = int(seed)
+        self._seed = int_at_least("seed", seed, 0, SimRobotError)
         # Every episode starts from the same saved nominal state, so an episode's trajectory
         # depends on its seed and commands only, not on the episodes run before it.
         p.restoreState(self._nominal_state, physicsClientId=self._client)

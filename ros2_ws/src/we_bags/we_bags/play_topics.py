@@ -14,19 +14,8 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from we_common.interfaces import (
-    CLOCK,
-    DEFAULT_NAMESPACE,
-    DIAGNOSTICS,
-    FILTER_DEBUG,
-    FILTERED_GRIPPER,
-    FILTERED_TWIST,
-    HAND_TRACKED,
-    HUMAN_GRIPPER,
-    HUMAN_TWIST,
-    ROBOT_GRIPPER,
-    ROBOT_TWIST,
-)
+from we_common.interfaces import CLOCK, DEFAULT_NAMESPACE, DIAGNOSTICS, HAND_TRACKED
+from we_filter.messages import OUTPUT_TYPES, input_types
 
 from we_bags.errors import WEBagsError
 
@@ -42,12 +31,12 @@ def _in_namespace(name: str) -> str:
     return name if name.startswith("/") else f"{DEFAULT_NAMESPACE}/{name}"
 
 
-# The inputs of we_filter_node in /teleop, as the pipeline records them.
-DEFAULT_PLAY_TOPICS = tuple(
-    _in_namespace(t) for t in (HUMAN_TWIST, ROBOT_TWIST, HUMAN_GRIPPER, ROBOT_GRIPPER, HAND_TRACKED)
-)
-# What the live node publishes (and the launch file records): never played from the bag.
-FILTER_OUTPUTS = tuple(_in_namespace(t) for t in (FILTERED_TWIST, FILTERED_GRIPPER, FILTER_DEBUG))
+# The inputs of we_filter_node in /teleop (we_filter.messages lists them), as the pipeline
+# records them.
+DEFAULT_PLAY_TOPICS = tuple(_in_namespace(t) for t in (*input_types(), HAND_TRACKED))
+# What the live node publishes in /teleop (and the launch file records): never played from the
+# bag. Its /diagnostics is refused below with its own reason.
+FILTER_OUTPUTS = tuple(_in_namespace(t) for t in OUTPUT_TYPES if t != DIAGNOSTICS)
 _REFUSED = {
     CLOCK: "the player publishes its own /clock (--clock); a recorded one would make time jump",
     DIAGNOSTICS: "the live node publishes its own diagnostics",
