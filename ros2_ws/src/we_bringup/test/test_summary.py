@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from rosbags.rosbag2 import StoragePlugin
 from we_bags.bag_io import TWIST_STAMPED, TYPESTORE, BagWriter, twist_stamped_msg
+from we_bags.mcap_storage import BagFileWriter
 from we_bringup.errors import BringupError
 from we_bringup.runner import main
 from we_bringup.summary import (
@@ -246,3 +248,73 @@ def test_pairing_recovers_the_pipelines_true_pairs(spacing, draws):
     pairs, lone_inputs, lone_outputs = pair_outputs_with_inputs(stamps, receipts, outputs)
     assert pairs == truth
     assert (lone_inputs, lone_outputs) == (len(stamps) - len(truth), 0)
+
+
+# Valid ROS 2 types the Jazzy typestore does not hold, as ``ros2 bag record -a`` meets them: a
+# test_msgs type and a service's event type (their definitions, written as rosbag2 does).
+ARRAYS = "test_msgs/msg/Arrays"
+SERVICE_EVENT = "example_interfaces/srv/AddTwoInts_Event"
+_UNKNOWN = {
+    "/arrays": (ARRAYS, "bool[3] bool_values", b"\x00\x01\x00\x00\x01\x00\x01"),
+    "/add_two_ints/_service_event": (SERVICE_EVENT, "int64 a", b"\x00\x01\x00\x00" + bytes(8)),
+}
+
+
+def _write_with_unknown_types(path, messages, unknown_count):
+    """A valid mcap bag: ``messages`` on the pipeline's topics, and ``unknown_count`` messages
+    (CDR bytes) on each topic of :data:`_UNKNOWN`, written with their own definitions."""
+    writer = BagFileWriter(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    conns = {t: writer.add_connection(t, m, typestore=TYPESTORE) for t, m in TOPICS.items()}
+    for topic, (msgtype, msgdef, _) in _UNKNOWN.items():
+        conns[topic] = writer.add_connection(
+            topic, msgtype, msgdef=msgdef, rihs01="RIHS01_" + "0" * 64
+        )
+    timed = [(t, topic, TYPESTORE.serialize_cdr(msg, TOPICS[topic])) for topic, t, msg in messages]
+    timed += [
+        (T0 + k * MS, topic, raw)
+        for topic, (*_, raw) in _UNKNOWN.items()
+        for k in range(unknown_count)
+    ]
+    for t, topic, raw in sorted(timed, key=lambda m: m[0]):
+        writer.write(conns[topic], t, raw)
+    writer.close()
+    return path
+
+
+def test_a_valid_bag_with_types_unknown_here_is_summarised_and_they_are_reported_not_decoded(
+    tmp_path,
+):
+    bag = _write_with_unknown_types(tmp_path / "bag", _pipeline_like(n=6), unknown_count=3)
+    summary = summarize_bag(bag)
+    assert summary.undecoded == {
+        "/add_two_ints/_service_event": SERVICE_EVENT,
+        "/arrays": ARRAYS,
+    }
+    assert summary.topic("/arrays").count == 3
+    assert summary.topic("/add_two_ints/_service_event").count == 3
+    assert summary.messages == 12 + 6
+    assert (summary.human_twists, summary.receive_latency.pairs) == (6, 6)
+    text = format_summary(summary)
+    assert (
+        "not decoded (types unknown here; counted): /add_two_ints/_service_event "
+        f"[{SERVICE_EVENT}], /arrays [{ARRAYS}]" in text
+    )
+    assert "corrupt" not in text
+    assert main(["--summarize", str(bag)]) == 0
+
+
+def test_a_bag_of_known_types_reports_nothing_undecoded(tmp_path):
+    summary = summarize_bag(_write(tmp_path / "bag", _pipeline_like(n=2)))
+    assert summary.undecoded == {}
+    assert "not decoded" not in format_summary(summary)
+
+
+def test_a_flipped_byte_in_a_chunk_is_still_an_error_naming_the_bag(tmp_path):
+    bag = _write_with_unknown_types(tmp_path / "bag", _pipeline_like(n=40), unknown_count=3)
+    (mcap,) = bag.glob("*.mcap")
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 3] ^= 0xFF  # inside the chunk that holds the messages
+    mcap.write_bytes(bytes(data))
+    with pytest.raises(BringupError, match=rf"{mcap.name}' is corrupt: at byte \d+: chunk CRC"):
+        summarize_bag(bag)

@@ -26,7 +26,10 @@ during ``we_pipeline``) and gives
   subscribes to each topic when it appears.
 * the task outcome: the last ``task_status`` (std_msgs/String, a JSON object from sim_robot) of
   each episode seen;
-* how far the end effector moved (``ee_pose``): straight-line distance and path length.
+* how far the end effector moved (``ee_pose``): straight-line distance and path length;
+* the topics whose message type the bag tools do not know (test_msgs, a service's events):
+  their messages are counted like any other and the types listed as not decoded
+  (:attr:`we_bags.bag_io.BagIntegrity.undecoded`); such a bag is valid, not corrupt.
 
 Topic names are looked up under ``namespace`` (default ``/teleop``).
 """
@@ -37,11 +40,11 @@ import json
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from we_bags.bag_io import bag_topics, read_bag
+from we_bags.bag_io import bag_topics, read_bag, verify_bag
 from we_filter.errors import WEFilterError
 from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
 
@@ -141,6 +144,7 @@ class BagSummary:
     episodes: tuple[EpisodeOutcome, ...]
     ee_distance_m: float
     ee_path_m: float
+    undecoded: dict[str, str] = field(default_factory=dict)  # topic to a type not known here
 
     def topic(self, name: str) -> TopicStats | None:
         """The stats of ``name`` (relative names resolve under the namespace), or None."""
@@ -267,6 +271,7 @@ def summarize_bag(
     human_topic, filtered_topic = f"{ns}/human_twist", f"{ns}/filtered_twist"
     status_topic, pose_topic = f"{ns}/task_status", f"{ns}/ee_pose"
     try:
+        undecoded = verify_bag(path).undecoded
         types = bag_topics(path)
         times: dict[str, list[int]] = {topic: [] for topic in types}
         human: list[tuple[int, int]] = []  # (log time, stamp)
@@ -274,8 +279,10 @@ def summarize_bag(
         statuses: dict[int, dict[str, Any]] = {}
         bad_status = 0
         positions: list[tuple[float, float, float]] = []
-        for record in read_bag(path, types):
+        for record in read_bag(path, types, verify=False):
             times[record.topic].append(record.log_time_ns)
+            if not record.decoded:  # counted; its fields are unknown here
+                continue
             if record.topic == human_topic:
                 human.append((record.log_time_ns, _stamp_ns(record.msg)))
             elif record.topic == filtered_topic:
@@ -344,6 +351,7 @@ def summarize_bag(
         episodes=tuple(_episode(statuses[k], k) for k in sorted(statuses)),
         ee_distance_m=distance,
         ee_path_m=path_length,
+        undecoded=undecoded,
     )
 
 
@@ -370,6 +378,9 @@ def format_summary(summary: BagSummary) -> str:
     for t in summary.topics:
         rate = "-" if math.isnan(t.rate_hz) else f"{t.rate_hz:.1f}"
         lines.append(f"  {t.topic:<40} {t.msgtype:<36} {t.count:>7} {rate:>10}")
+    if summary.undecoded:
+        kinds = ", ".join(f"{t} [{m}]" for t, m in sorted(summary.undecoded.items()))
+        lines.append(f"not decoded (types unknown here; counted): {kinds}")
     lines.append(
         f"human twist -> filtered twist: {summary.human_twists} human, {summary.filtered_twists} "
         f"filtered, {summary.receive_latency.pairs} paired; {summary.unpaired_human} human "
