@@ -73,7 +73,8 @@ _DESCRIPTIONS = {
     "lift_height": "Height (m) above the pick pose to lift to and carry at.",
     "goal_noise": "Half-width (m) of the uniform per-axis error on the pick and place positions "
     "(what the planner believes).",
-    "seed": "Seed of the goal noise of the first episode; episode k uses seed + k.",
+    "seed": "Base seed of the run: episode k (after k calls of ~/reset) draws its goal noise "
+    "from we_common.episode_seeds(seed, k), as the offline evaluation's episode k does.",
     "k_position": "Proportional gain K_p (1/s) on the position error.",
     "k_orientation": "Proportional gain K_R (1/s) on the orientation error.",
     "k_gripper": "Proportional gain K_g (1/s) on the opening error.",

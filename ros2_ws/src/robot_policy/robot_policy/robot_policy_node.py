@@ -9,7 +9,9 @@ namespace ``/teleop``):
 * out: ``robot_twist`` (geometry_msgs/TwistStamped, frame ``panda_link0``, stamped now) and
   ``robot_gripper`` (std_msgs/Float64, m/s) at ``rate_hz``: nothing before the first pose and
   opening, zero while they are stale;
-* service ``~/reset`` (std_srvs/Trigger): restart the task with the next seed's goal noise.
+* service ``~/reset`` (std_srvs/Trigger): restart the task with the next episode's goal noise
+  (episode k of base seed ``seed``: ``we_common.episode_seeds(seed, k).planner``, the offline
+  evaluation's).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
+from we_common.episode_seeds import episode_seeds
 from we_common.interfaces import EE_POSE, GRIPPER_OPENING, ROBOT_GRIPPER, ROBOT_TWIST
 from we_common.node_main import spin_node
 from we_common.parameters import declare_parameters
@@ -44,6 +47,7 @@ class RobotPolicyNode(Node):
         settings = settings_from_parameters(declare_parameters(self, PARAMETERS))
         self._episode = 0
         self._session = PolicySession(Planner(settings.planner), settings.session)
+        self._session.reset(episode_seeds(settings.planner.seed, 0).planner)
         self._twist_pub = self.create_publisher(TwistStamped, ROBOT_TWIST, _QOS_DEPTH)
         self._gripper_pub = self.create_publisher(Float64, ROBOT_GRIPPER, _QOS_DEPTH)
         self._reset_srv = self.create_service(Trigger, "~/reset", self._on_reset)
@@ -76,7 +80,7 @@ class RobotPolicyNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self._episode += 1
-        seed = self._session.planner.config.seed + self._episode
+        seed = episode_seeds(self._session.planner.config.seed, self._episode).planner
         self._session.reset(seed)
         response.success = True
         response.message = f"planner restarted for episode {self._episode} (seed {seed})"

@@ -21,15 +21,16 @@ __all__ = ["PARAMETERS", "RATE_RANGE_HZ", "SEED_RANGE", "settings_from_parameter
 RATE_RANGE_HZ = (1.0, 240.0)
 """Inclusive range (Hz) of ``rate_hz``: up to the simulator's physics rate."""
 SEED_RANGE = (0, 2**31 - 1)
-"""Inclusive range of ``seed`` (episode k's operator uses seed + k)."""
+"""Inclusive range of ``seed`` (the run's base seed: :mod:`we_common.episode_seeds`)."""
 
 _DEFAULTS = OperatorSessionConfig()
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("profile", "string", _DEFAULTS.profile, "The simulated operator's profile "
                   "(sim_operator.profiles).", choices=tuple(PROFILES), read_only=True),
-    ParameterSpec("seed", "integer", _DEFAULTS.seed, "Seed of the first episode's operator; "
-                  "episode k (after k calls of ~/reset) uses seed + k.", bounds=SEED_RANGE,
+    ParameterSpec("seed", "integer", _DEFAULTS.seed, "Base seed of the run: the operator of "
+                  "episode k (after k calls of ~/reset) draws from we_common.episode_seeds("
+                  "seed, k), as the offline evaluation's episode k does.", bounds=SEED_RANGE,
                   read_only=True),
     ParameterSpec("adaptive", "bool", _DEFAULTS.adaptive, "The operator adapts to sustained "
                   "rejection, seen as the arm not following (backs out, retries, yields).",

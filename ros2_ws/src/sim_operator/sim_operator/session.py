@@ -33,10 +33,11 @@ tracker does when it loses the hand. The operator model (:class:`~sim_operator.o
 SimulatedOperator`) is built on entering ``STEERING`` from ``WAITING``, from the object's pose
 then (the task's grasp point is relative to it); its clock is the session's, in seconds since
 then; its control period is ``1 / rate_hz``. :meth:`~OperatorSession.reset` starts the next
-episode's operator with the given seed (the node passes ``seed + episode``) and waits for a
-running episode again: a reset before sim_robot's does not steer in the episode that just ended,
-and a reset after it starts in the new one. A sim reset without one restarts the operator (same
-seed) in the new episode.
+episode's operator, episode ``index`` of the base seed (the node passes its ``seed`` and the
+number of resets; the stream is ``we_common.episode_seeds``', the offline evaluation's), and
+waits for a running episode again: a reset before sim_robot's does not steer in the episode that
+just ended, and a reset after it starts in the new one. A sim reset without one restarts the
+operator (same seed) in the new episode.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from we_common.checks import Verdict
+from we_common.checks import Verdict, int_at_least
+from we_common.episode_seeds import episode_seeds
 from we_common.interfaces import BASE_FRAME
 from we_common.scene_layout import BIN_POSITION
 
@@ -196,14 +198,18 @@ class OperatorSession:
         """The operator's task phase; None before the episode was first seen."""
         return None if self._operator is None else self._operator.phase
 
-    def reset(self, seed: int) -> str:
-        """Restart for the next episode with an operator seeded ``seed`` (an int >= 0)."""
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise SimOperatorError(f"seed must be an int >= 0, got {seed!r}")
-        self._seed = seed
+    def reset(self, seed: int, index: int = 0) -> str:
+        """Restart for the next episode with the operator of episode ``index`` of base seed
+        ``seed`` (ints >= 0): the random stream ``we_common.episode_seeds(seed, index)`` gives
+        the offline evaluation's operator of that episode."""
+        self._seed = int_at_least("seed", seed, 0, SimOperatorError)
+        self._index = int_at_least("index", index, 0, SimOperatorError)
         self._status = None  # a status from before the reset does not start the episode
         self._restart(OperatorState.WAITING)
-        return f"operator {self.config.profile} restarted with seed {seed}"
+        return (
+            f"operator {self.config.profile} restarted for episode {self._index} of seed "
+            f"{self._seed}"
+        )
 
     def _restart(self, state: OperatorState) -> None:
         self._state = state
@@ -359,7 +365,7 @@ class OperatorSession:
             self._operator = SimulatedOperator(
                 self.profile,
                 scene_task(object_position, _BIN),
-                np.random.default_rng(self._seed),
+                episode_seeds(self._seed, self._index).operator_rng(),
                 1.0 / self.config.rate_hz,
                 adaptive=self.config.adaptive,
                 tracker_noise=self._tracker_noise,

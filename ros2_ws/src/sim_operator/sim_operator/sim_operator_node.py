@@ -11,7 +11,8 @@ It stands where the hand tracker stands (node ``sim_operator``; the pipeline's n
 * in (sensor-data QoS): ``ee_pose`` and ``object_pose`` (geometry_msgs/PoseStamped,
   ``panda_link0``), ``gripper_opening`` (std_msgs/Float64, m), from sim_robot; ``task_status``
   (std_msgs/String, JSON) with the default reliable QoS: its ``done`` ends the episode;
-* service ``~/reset`` (std_srvs/Trigger): the operator of the next episode, seed + 1.
+* service ``~/reset`` (std_srvs/Trigger): the operator of the next episode (episode k of base
+  seed ``seed``: ``we_common.episode_seeds(seed, k)``'s stream, the offline evaluation's).
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ class SimOperatorNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self._episode += 1
-        message = self.session.reset(self.session.config.seed + self._episode)
+        message = self.session.reset(self.session.config.seed, self._episode)
         response.success = True
         response.message = f"episode {self._episode}: {message}"
         self.get_logger().info(response.message)

@@ -17,6 +17,7 @@ from sim_operator.session import (
     OperatorState,
 )
 from sim_operator.task import scene_task
+from we_common.episode_seeds import episode_seeds
 from we_common.scene_layout import BIN_POSITION, GRIPPER_DOWN_XYZW, PICK_POSITION
 
 NS = 1_000_000_000
@@ -57,7 +58,7 @@ def test_it_steers_once_a_running_episode_is_seen_with_the_models_action():
     assert "steering" in out.notice
     # the same model, task and seed, driven directly
     twin = SimulatedOperator(PROFILES["careful"], scene_task(OBJECT, BIN),
-                             np.random.default_rng(5), 1.0 / 30.0)  # fmt: skip
+                             episode_seeds(5, 0).operator_rng(), 1.0 / 30.0)  # fmt: skip
     expected = twin.act(OperatorObservation(0.0, START, np.array(DOWN), 0.08, OBJECT, BIN))
     np.testing.assert_array_equal([*out.twist, out.gripper_velocity], expected)
     for k in range(1, 20):
@@ -126,7 +127,7 @@ def test_reset_waits_for_the_next_running_episode_and_seeds_a_new_operator():
     session.tick(NS)
     see(session, NS + DT_NS, done=True)
     session.tick(NS + DT_NS)
-    assert session.reset(4) == "operator careful restarted with seed 4"
+    assert session.reset(4, 1) == "operator careful restarted for episode 1 of seed 4"
     assert (session.seed, session.operator) == (4, None)
     # sim_robot not reset yet: its ended episode does not start the new operator
     see(session, NS + 2 * DT_NS, done=True)
@@ -138,7 +139,7 @@ def test_reset_waits_for_the_next_running_episode_and_seeds_a_new_operator():
     out = session.tick(NS + 4 * DT_NS)
     assert out.state is OperatorState.STEERING
     twin = SimulatedOperator(PROFILES["careful"], scene_task(OBJECT, BIN),
-                             np.random.default_rng(4), 1.0 / 30.0)  # fmt: skip
+                             episode_seeds(4, 1).operator_rng(), 1.0 / 30.0)  # fmt: skip
     expected = twin.act(OperatorObservation(0.0, START, np.array(DOWN), 0.08, OBJECT, BIN))
     np.testing.assert_array_equal([*out.twist, out.gripper_velocity], expected)
 
@@ -202,7 +203,7 @@ def test_a_bad_setting_is_refused_by_name(kwargs, match):
 def test_the_tracker_noise_profile_is_the_models_jitter_through_the_trackers_dead_band():
     session = OperatorSession(OperatorSessionConfig(profile="tracker_noise", seed=2))
     twin = SimulatedOperator(PROFILES["tracker_noise"], scene_task(OBJECT, BIN),
-                             np.random.default_rng(2), 1.0 / 30.0)  # fmt: skip
+                             episode_seeds(2, 0).operator_rng(), 1.0 / 30.0)  # fmt: skip
     outs, expected = [], []
     for k in range(60):
         see(session, NS + k * DT_NS)

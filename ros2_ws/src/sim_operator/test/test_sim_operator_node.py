@@ -178,8 +178,9 @@ def test_reset_restarts_the_operator_with_the_next_seed_for_the_next_episode(
     future = client.call_async(Trigger.Request())
     assert spin_until(future.done)
     assert future.result().success
-    assert future.result().message == "episode 1: operator careful restarted with seed 8"
-    assert node.session.seed == 8
+    message = "episode 1: operator careful restarted for episode 1 of seed 7"
+    assert future.result().message == message
+    assert node.session.seed == 7
     count = len(probe.got["twist"])
     for _ in range(10):  # sim_robot not reset yet: its episode 0 has ended
         _feed(probe, done=True)

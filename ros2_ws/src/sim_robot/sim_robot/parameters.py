@@ -70,8 +70,10 @@ _CAMERA = _SIM.camera
 _SESSION = _NODE.session
 
 PARAMETERS: tuple[ParameterSpec, ...] = (
-    _spec("seed", "integer", _SIM.seed, "Seed of the first episode; episode k uses seed + k "
-                  "(object yaw, arm jitter).", (0, 2**31 - 1)),
+    _spec("seed", "integer", _SIM.seed, "Base seed of the run: episode k (after k calls of "
+                  "~/reset) takes its scene (object yaw, arm jitter) from "
+                  "we_common.episode_seeds(seed, k), as the offline evaluation's episode k "
+                  "does.", (0, 2**31 - 1)),
     _spec("gui", "bool", _SIM.gui, "Open the PyBullet GUI instead of headless DIRECT mode."),
     _spec("control_rate_hz", "double", _SIM.control_hz, "Control rate (Hz): commands are "
                   "applied and state published once per tick; must divide 240.",

@@ -261,11 +261,12 @@ class SimSession:
             self._next_image_time = observation.sim_time + 1.0 / rate
         return SimTick(observation, sim.status, self._now_ns(), image, applied)
 
-    def reset(self) -> str:
-        """Start the next episode (seed = configured seed + episode index); a summary message."""
+    def reset(self, seed: int | None = None) -> str:
+        """Start the next episode with the scene ``seed`` (default: configured seed + episode
+        index); a summary message."""
         self._offset_ns = self._now_ns() + round(self._sim.config.control_period * 1e9)
         self._episode += 1
-        seed = self._sim.config.seed + self._episode
+        seed = self._sim.config.seed + self._episode if seed is None else seed
         self._sim.reset(seed)
         self._start_episode()
         return f"episode {self._episode} started with seed {seed}"

@@ -13,6 +13,11 @@ uses namespace ``/teleop``):
   ``camera_rate_hz``) and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock:=true``;
 * service ``~/reset`` (std_srvs/Trigger): a new episode with the next seed.
 
+Seeds: episode k (after k resets) of base seed ``seed`` takes the scene seed
+``we_common.episode_seeds(seed, k).scene``, the one the offline evaluation's episode k of
+``--seed seed`` takes; ``task_status`` names the base seed and k (``seed``, ``episode``), the
+evaluation's ``(seed, index)``.
+
 A wall-clock timer advances the simulation one control tick per ``1 / (control_rate_hz x
 real_time_factor)`` s and publishes the state after each tick. Ticks that a slow one delayed (a
 camera render takes longer than a control period) run on the next call
@@ -22,6 +27,7 @@ camera render takes longer than a control period) run on the next call
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock as RosClock
@@ -32,6 +38,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
+from we_common.episode_seeds import episode_seeds
 from we_common.interfaces import (
     CAMERA_IMAGE,
     CLOCK,
@@ -66,7 +73,8 @@ class SimRobotNode(Node):
         super().__init__("sim_robot", **kwargs)
         settings = settings_from_parameters(declare_parameters(self, PARAMETERS))
         self._publish_clock = settings.publish_clock
-        self._sim = PandaSim(settings.sim)
+        self._seed = settings.sim.seed  # the run's base seed
+        self._sim = PandaSim(replace(settings.sim, seed=episode_seeds(self._seed, 0).scene))
         self._session = SimSession(self._sim, settings.session)
         self._build = messages.MessageBuilder.for_rclpy()
 
@@ -130,7 +138,8 @@ class SimRobotNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         try:
-            response.message = self._session.reset()
+            scene = episode_seeds(self._seed, self._session.episode + 1).scene
+            response.message = self._session.reset(scene)
             response.success = True
         except SimRobotError as err:
             response.success = False
@@ -172,7 +181,7 @@ class SimRobotNode(Node):
             build.object_pose(obs.object_position, obs.object_orientation, stamp_ns)
         )
         self._opening_pub.publish(build.gripper_opening(obs.gripper_opening))
-        status = messages.task_status_json(tick.status, self._session.episode, self._sim.seed)
+        status = messages.task_status_json(tick.status, self._session.episode, self._seed)
         self._status_pub.publish(build.task_status(status))
         if tick.image is not None:
             self._image_pub.publish(build.camera_image(tick.image, stamp_ns))

@@ -21,7 +21,7 @@
     lift_height_m: 0.2
     # Half-width (m) of the uniform per-axis error on the pick and place positions (what the planner believes).  [0.0, 0.1]
     goal_noise_m: 0.02
-    # Seed of the goal noise of the first episode; episode k uses seed + k.  [0, 2147483647]
+    # Base seed of the run: episode k draws its goal noise from we_common.episode_seeds(seed, k), as the offline evaluation's episode k does.  [0, 2147483647]
     seed: 0
     # Proportional gain K_p (1/s) on the position error.  [0.01, 50.0]
     k_position: 3.0

@@ -5,7 +5,7 @@
   ros__parameters:
     # The simulated operator's profile: careful, aggressive, grasp_disagreeing or tracker_noise.
     profile: careful
-    # Seed of the first episode's operator; episode k (after k calls of ~/reset) uses seed + k.  [0, 2147483647]
+    # Base seed of the run: the operator of episode k draws from we_common.episode_seeds(seed, k), as the offline evaluation's episode k does.  [0, 2147483647]
     seed: 0
     # The operator adapts to sustained rejection, seen as the arm not following.
     adaptive: false

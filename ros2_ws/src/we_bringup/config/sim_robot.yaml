@@ -2,7 +2,7 @@
 # DOUBLE parameters need a decimal point (60.0, not 60). Ranges in brackets; see docs/sim_robot.md.
 /**/sim_robot:
   ros__parameters:
-    # Seed of the first episode; episode k uses seed + k (object yaw, arm jitter).  [0, 2147483647]
+    # Base seed of the run: episode k takes its scene (object yaw, arm jitter) from we_common.episode_seeds(seed, k), as the offline evaluation's episode k does.  [0, 2147483647]
     seed: 0
     # Open the PyBullet GUI instead of headless DIRECT mode.
     gui: false

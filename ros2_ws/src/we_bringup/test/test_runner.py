@@ -416,7 +416,7 @@ def test_prepare_runs_the_simulated_operator_by_default_without_a_hand_video(tmp
 
 
 @pytest.mark.usefixtures("_no_ament")
-def test_seed_sets_the_first_episode_of_every_seeded_node_and_param_still_wins(tmp_path):
+def test_seed_sets_the_base_seed_of_every_seeded_node_and_param_still_wins(tmp_path):
     options = RunOptions(
         out=tmp_path, isolate=False, seed=7, parameters={"robot_policy": {"seed": 3}}
     )

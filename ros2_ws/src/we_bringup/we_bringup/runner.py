@@ -15,7 +15,10 @@ video generated from the hand photographs) and the recorder ``we_record`` as chi
 with the arguments ``ros2 run`` would pass (:func:`node_command`). An episode supervisor
 (:mod:`we_bringup.supervisor`, an rclpy node in this process) prints one line per ended episode
 (outcome, duration, real-time factor, Eq. 7, Eq. 8) and resets the nodes (their ``~/reset``)
-for the next one, each with the next seed. The run ends after ``--episodes`` episodes, after
+for the next one. ``--seed S`` is the base seed of sim_robot, robot_policy and sim_operator:
+after k resets each takes episode k's seeds from ``we_common.episode_seeds(S, k)``, the offline
+evaluation's (``we_eval --seed S``), so live episode k meets offline episode k's scene, goal noise
+and operator stream. The run ends after ``--episodes`` episodes, after
 ``--duration`` wall-clock seconds, on Ctrl-C / SIGTERM, or when a node dies (named, status 1);
 then it stops the processes (:meth:`ProcessGroup.stop`: SIGINT, SIGTERM to what still runs 15 s
 later, SIGKILL 5 s after that, each escalation printed), checks every exit status and prints the
@@ -113,7 +116,8 @@ _PR_SET_PDEATHSIG = 1
 DEFAULT_CLOCK = {"model": "sim", "hand": "wall"}
 FIRST_STATUS_TIMEOUT_S = 120.0  # PyBullet, MediaPipe and DDS discovery on a loaded 2-core machine
 RESET_TIMEOUT_S = 10.0
-# Nodes with a ``seed`` parameter (episode k uses seed + k), which --seed sets.
+# Nodes with a ``seed`` parameter (the run's base seed: episode k's seeds are
+# we_common.episode_seeds(seed, k), the offline evaluation's), which --seed sets.
 SEEDED_NODES = ("sim_robot", "robot_policy", "sim_operator")
 
 
@@ -466,7 +470,7 @@ class RunOptions:
     parameters: Mapping[str, Mapping[str, ParameterValue]] = field(default_factory=dict)
     video_seconds: float = 4.0
     episodes: int | None = None  # stop after this many episodes ended (None: no such bound)
-    seed: int | None = None  # the first episode's seed of sim_robot, robot_policy, sim_operator
+    seed: int | None = None  # the base seed of sim_robot, robot_policy, sim_operator
     scene_video: bool = True  # write episodes.mp4 (rendered from the bag after the run)
     live_camera: bool = False  # episodes.mp4 from sim_robot's camera during the run instead
     plots: bool = True  # draw plots/episode_<k>.png from the bag
@@ -900,8 +904,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--episodes",
         type=_positive_int,
         default=None,
-        help="stop after N episodes have ended (the nodes reset between episodes, each episode "
-        "with the next seed)",
+        help="stop after N episodes have ended (the nodes reset between episodes, episode k "
+        "with the seeds of the offline evaluation's episode k)",
     )
     parser.add_argument(
         "--duration", type=_positive, default=None, help="seconds to run (default: until Ctrl-C)"
@@ -910,8 +914,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--seed",
         type=_positive_int,
         default=None,
-        help="seed of the first episode of sim_robot, robot_policy and sim_operator (episode k "
-        "uses seed + k; default: their parameter files')",
+        help="base seed of sim_robot, robot_policy and sim_operator: episode k takes the seeds "
+        "of the offline evaluation's episode k of we_eval --seed S (default: their parameter "
+        "files')",
     )
     parser.add_argument(
         "--out",

@@ -70,12 +70,11 @@ def test_different_episode_indices_meet_different_scenarios():
 
 
 def test_episode_seeds_do_not_depend_on_the_mode_and_differ_by_index():
-    scene0, planner0, operator0 = episode_seeds(3, 0)
-    scene0b, planner0b, operator0b = episode_seeds(3, 0)
-    scene1, _, _ = episode_seeds(3, 1)
-    assert scene0 == scene0b != scene1
-    assert planner0.random() == planner0b.random()
-    assert operator0.random() == operator0b.random()
+    first, again, second = episode_seeds(3, 0), episode_seeds(3, 0), episode_seeds(3, 1)
+    assert first.scene == again.scene != second.scene
+    assert first.planner == again.planner != second.planner
+    assert first.operator_rng().random() == again.operator_rng().random()
+    assert first.operator_rng().random() != second.operator_rng().random()
 
 
 def test_recorded_trace_gives_the_reported_figures():

@@ -64,6 +64,7 @@ from sim_robot.monitor import TaskStatus
 from sim_robot.observation import Observation
 from sim_robot.session import SimSession, SimSessionConfig, SimTick
 from sim_robot.sim import PandaSim
+from we_common.episode_seeds import episode_seeds
 from we_common.geometry import orientation_error, vector_norm
 from we_common.interfaces import BASE_FRAME
 from we_filter.diagnostics import NUMERIC_KEYS, numeric_counts
@@ -401,21 +402,6 @@ class EpisodeResult:
         }
 
 
-def episode_seeds(seed: int, index: int) -> tuple[int, np.random.Generator, np.random.Generator]:
-    """Scene seed, planner goal-noise stream and operator stream of episode ``index``.
-
-    Derived from ``SeedSequence(seed, spawn_key=(index,))`` and independent of the mode, so
-    episode ``index`` of every mode meets the same scene, goal errors and operator.
-    """
-    root = np.random.SeedSequence(seed, spawn_key=(index,))
-    scene, planner, operator = root.spawn(3)
-    return (
-        int(scene.generate_state(1, dtype=np.uint32)[0]),
-        np.random.default_rng(planner),
-        np.random.default_rng(operator),
-    )
-
-
 def task_cost_gradient(
     output: PlannerOutput,
     config: PlannerConfig,
@@ -500,11 +486,11 @@ class ClosedLoop:
     def __init__(self, spec: EpisodeSpec) -> None:
         self.spec = spec
         settings = spec.settings
-        scene_seed, planner_rng, operator_rng = episode_seeds(spec.seed, spec.index)
+        seeds = episode_seeds(spec.seed, spec.index)  # the live nodes derive the same
         try:
             sim = PandaSim(
                 SimConfig(
-                    seed=scene_seed,
+                    seed=seeds.scene,
                     control_hz=float(settings.control_rate),
                     time_limit=float(settings.time_limit),
                 )
@@ -522,11 +508,13 @@ class ClosedLoop:
             except PolicyError as err:
                 raise EvaluationError(f"the planner refused the episode's settings: {err}") from err
             self.policy = PolicySession(Planner(self.planner_config))
-            self.policy.reset(int(planner_rng.integers(0, 2**31 - 1)))
+            self.policy.reset(seeds.planner)
             self.operator = None
             self.filter: FilterSession | None = None
             if spec.mode != "autonomy":
-                self.operator = make_operator(spec, settings, self.arm.observe(), operator_rng)
+                self.operator = make_operator(
+                    spec, settings, self.arm.observe(), seeds.operator_rng()
+                )
                 self.filter = make_filter_session(spec.mode, settings)
         except BaseException:
             sim.close()
