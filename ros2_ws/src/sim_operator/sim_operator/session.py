@@ -49,7 +49,7 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from we_common.checks import Verdict, int_at_least
+from we_common.checks import Verdict, instance_of, int_at_least
 from we_common.episode_seeds import episode_seeds
 from we_common.interfaces import BASE_FRAME
 from we_common.scene_layout import BIN_POSITION
@@ -99,8 +99,7 @@ class OperatorSessionConfig:
 
     def __post_init__(self) -> None:
         profile_by_name(self.profile)  # names the choices
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise SimOperatorError(f"seed must be an int >= 0, got {self.seed!r}")
+        object.__setattr__(self, "seed", int_at_least("seed", self.seed, 0, SimOperatorError))
         if not isinstance(self.adaptive, bool):
             raise SimOperatorError(f"adaptive must be a bool, got {self.adaptive!r}")
         rate = self.rate_hz
@@ -160,11 +159,7 @@ class OperatorSession:
     def __init__(
         self, config: OperatorSessionConfig, tracker_noise: TrackerNoise | None = None
     ) -> None:
-        if not isinstance(config, OperatorSessionConfig):
-            raise SimOperatorError(
-                f"config must be a OperatorSessionConfig, got {type(config).__name__}"
-            )
-        self.config = config
+        self.config = instance_of("config", config, OperatorSessionConfig, SimOperatorError)
         self.profile = profile_by_name(config.profile)
         if self.profile.tracker and tracker_noise is None:
             tracker_noise = load_tracker_noise()  # once, not per episode
@@ -226,19 +221,13 @@ class OperatorSession:
         self, frame_id: str, position: npt.ArrayLike, quaternion: npt.ArrayLike, now_ns: int
     ) -> Verdict:
         """``ee_pose``: the tool centre point (m) and orientation (x, y, z, w) in the base frame."""
-        verdict, pose = self._pose_of("ee_pose", frame_id, position, quaternion)
-        if verdict.accepted:
-            self._see(self._pose, pose, now_ns)
-        return verdict
+        return self._take_pose("ee_pose", self._pose, frame_id, position, quaternion, now_ns)
 
     def on_object_pose(
         self, frame_id: str, position: npt.ArrayLike, quaternion: npt.ArrayLike, now_ns: int
     ) -> Verdict:
         """``object_pose``: the object's position (m) and orientation in the base frame."""
-        verdict, pose = self._pose_of("object_pose", frame_id, position, quaternion)
-        if verdict.accepted:
-            self._see(self._object, pose, now_ns)
-        return verdict
+        return self._take_pose("object_pose", self._object, frame_id, position, quaternion, now_ns)
 
     def on_gripper_opening(self, opening: float, now_ns: int) -> Verdict:
         """``gripper_opening``: the distance between the fingers (m)."""
@@ -262,27 +251,32 @@ class OperatorSession:
         self._status = (status["done"], episode, now_ns)
         return Verdict(True)
 
-    def _pose_of(
-        self, name: str, frame_id: str, position: npt.ArrayLike, quaternion: npt.ArrayLike
-    ) -> tuple[Verdict, tuple[FloatArray, FloatArray] | None]:
-        """The pose as arrays (the quaternion normalised), or the reason it is refused."""
+    def _take_pose(
+        self,
+        name: str,
+        seen: _Seen,
+        frame_id: str,
+        position: npt.ArrayLike,
+        quaternion: npt.ArrayLike,
+        now_ns: int,
+    ) -> Verdict:
+        """Keep the pose in ``seen`` as arrays (the quaternion normalised), or refuse it."""
         if frame_id != self.config.robot_frame:
-            reason = f"{name} frame {frame_id!r} is not {self.config.robot_frame!r}"
-            return Verdict(False, reason), None
+            return Verdict(False, f"{name} frame {frame_id!r} is not {self.config.robot_frame!r}")
         try:
             p = np.asarray(position, dtype=np.float64)
             q = np.asarray(quaternion, dtype=np.float64)
         except (TypeError, ValueError):
             p = q = np.zeros(0)
         if p.shape != (3,) or q.shape != (4,):
-            return Verdict(False, f"{name} needs a position (3) and a quaternion (4)"), None
+            return Verdict(False, f"{name} needs a position (3) and a quaternion (4)")
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
-            reason = f"{name} has a non-finite value: {p.tolist()} {q.tolist()}"
-            return Verdict(False, reason), None
+            return Verdict(False, f"{name} has a non-finite value: {p.tolist()} {q.tolist()}")
         norm = float(np.linalg.norm(q))
         if not abs(norm - 1.0) < 1e-3:
-            return Verdict(False, f"{name} quaternion {q.tolist()} is not a unit quaternion"), None
-        return Verdict(True), (p, q / norm)
+            return Verdict(False, f"{name} quaternion {q.tolist()} is not a unit quaternion")
+        self._see(seen, (p, q / norm), now_ns)
+        return Verdict(True)
 
     @staticmethod
     def _see(seen: _Seen, value: object, now_ns: int) -> None:

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from we_common.checks import instance_of
 from we_common.interfaces import BASE_FRAME
 
 from sim_robot.errors import SimRobotError
@@ -127,9 +128,9 @@ class SimSession:
 
     def __init__(self, sim: PandaSim, config: SimSessionConfig | None = None) -> None:
         self._sim = sim
-        self._config = config if config is not None else SimSessionConfig()
-        if not isinstance(self._config, SimSessionConfig):
-            raise SimRobotError(f"config must be a SimSessionConfig, got {type(config).__name__}")
+        self._config = instance_of(
+            "config", config, SimSessionConfig, SimRobotError, SimSessionConfig
+        )
         self._episode = 0
         self._offset_ns = 0
         self._start_episode()
