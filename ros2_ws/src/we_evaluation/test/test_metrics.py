@@ -20,6 +20,7 @@ from we_evaluation.metrics import (
     comparison_table,
     completion_time,
     geometric_mean,
+    json_number,
     mean_cosine_distance,
     metric_summary,
     metric_tests,
@@ -465,3 +466,20 @@ def test_comparison_table_csv_round_trips():
 def test_comparison_table_needs_a_mode():
     with pytest.raises(EvaluationError, match="at least one mode"):
         comparison_table({})
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        (None, None),
+        (math.nan, None),
+        (math.inf, None),
+        (-math.inf, None),
+        (np.float64(2.5), 2.5),
+        (3, 3.0),
+    ],
+)
+def test_json_number_turns_nan_inf_and_none_into_null_and_keeps_finite_values(value, expected):
+    result = json_number(value)
+    assert result == expected
+    assert result is None or type(result) is float

@@ -29,6 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from we_evaluation.episode import TASK_PHASES, EpisodeResult
+from we_evaluation.metrics import json_number as _num
 from we_evaluation.paired import (
     BOOTSTRAP_RESAMPLES,
     Interval,
@@ -78,13 +79,6 @@ _INTERVAL_FIGURES: tuple[tuple[str, str], ...] = (
     ("max_angular_step_mean", "max_angular_step"),
     ("burst_tempering_mean", "burst_tempering"),
 )
-
-
-def _num(x: float | None) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _value(result: EpisodeResult, name: str) -> float:

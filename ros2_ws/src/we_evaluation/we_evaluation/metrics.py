@@ -82,6 +82,7 @@ __all__ = [
     "comparison_table",
     "completion_time",
     "geometric_mean",
+    "json_number",
     "mean_cosine_distance",
     "metric_summary",
     "metric_tests",
@@ -95,6 +96,16 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+
+
+def json_number(x: float | None) -> float | None:
+    """``x`` as a float for JSON and CSV output; NaN, inf and None become ``None`` (null,
+    an empty cell)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
 
 #: The per-trial metrics of a :class:`TrialRecord` and the upper end of their range (the lower
 #: is 0): Eq. 7 in [0, 2], Eq. 8 and Eq. 5 in [0, 1].

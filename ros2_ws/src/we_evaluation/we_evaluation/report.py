@@ -87,6 +87,7 @@ from we_evaluation.metrics import (
     comparison_table,
     zero_fallback_slack,
 )
+from we_evaluation.metrics import json_number as _num
 from we_evaluation.plots import plot_commands, plot_effort_restitution, save_png
 from we_evaluation.provenance import provenance as run_provenance
 
@@ -137,14 +138,6 @@ class WrittenReport:
     paths: tuple[Path, ...]
     table_text: str
     summary: dict = field(repr=False)
-
-
-def _num(x: float | None) -> float | None:
-    """JSON-safe number: NaN and inf become ``None``."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _nan(x: float | None) -> float:

@@ -110,6 +110,7 @@ from we_evaluation.experiment import (
     run_specs,
 )
 from we_evaluation.metrics import completion_time, metric_summary, success_rate
+from we_evaluation.metrics import json_number as _num
 from we_evaluation.plots import save_png
 from we_evaluation.provenance import provenance as run_provenance
 
@@ -338,11 +339,6 @@ def run_sweep(
         results.append(tuple(ran[at : at + len(specs)]))
         at += len(specs)
     return SweepResult(config, tuple(results), executor.description, time.monotonic() - start)
-
-
-def _num(x: float | None) -> float | None:
-    """A number for the CSV and JSON: NaN and inf become ``None`` (empty)."""
-    return None if x is None or not math.isfinite(x) else float(x)
 
 
 def _in_force(cell: SweepCell) -> dict[str, float | None]:
