@@ -95,7 +95,10 @@ def test_a_bag_without_task_status_has_no_episode_plot(tmp_path):
 def test_summary_episodes_carry_the_live_records_and_mark_the_unfinished_one(two_episodes):
     tracker = EpisodeTracker()
     tracker.on_status({"episode": 0, "seed": 0, "elapsed": 0.1}, 0.0)
-    tracker.on_step(np.ones(7), np.ones(7))
+    tracker.step_log.on_human_twist(np.ones(6), 50_000_000, 50_000_000)
+    tracker.step_log.on_human_gripper(1.0)
+    tracker.step_log.on_filtered_gripper(1.0)
+    tracker.step_log.on_filtered_twist(np.ones(6), 51_000_000, 51_000_000)
     record = tracker.on_status({"episode": 0, "seed": 0, "elapsed": 1.0, "success": True}, 1.0)
     entries = episode_entries(summarize_bag(two_episodes).episodes, [record])
     assert [e["outcome"] for e in entries] == ["success", "running"]

@@ -16,22 +16,20 @@ ENDED      a status of a later episode that is not done           RUNNING
 In ENDED the runner resets the nodes (their ``~/reset`` services); statuses of the ended episode
 keep arriving until sim_robot has reset, and change nothing. Steps count only in RUNNING.
 
-A step is one filter step (:class:`StepPairer`): the filter steps once per human twist and
-stamps its output when it received it, so each filtered twist answers the newest unanswered
-human twist stamped at or before it. ``u_H`` is that human twist with the operator's gripper
-command of the same step, ``u_con`` the filtered twist with the filter's last gripper command
-(7-D, the action of the paper and of the offline evaluation). A filtered twist with no
-unanswered human twist before it (a dead-man ramp, a zero after a timeout) is no step; a human
-twist passed over by a later answer is counted as ``unanswered``. Eq. 7 and Eq. 8 of an episode
-come from :mod:`we_common.action_metrics`, the functions the offline evaluation scores its
-episodes with.
+A step is one filter step: a human twist and the filtered twist that answers it, paired at the
+episode's end by :func:`we_bringup.pairing.pair_twists` over the episode's twists as received
+(:class:`StepLog`), the rule the bag summary pairs with, so both count the same unanswered human
+twists. ``u_H`` is that human twist with the operator's gripper command of the same step,
+``u_con`` the filtered twist with the filter's last gripper command when it arrived (7-D, the
+action of the paper and of the offline evaluation). A filtered twist that answers no human twist
+(a repeat, a dead-man zero) is no step. Eq. 7 and Eq. 8 of an episode come from
+:mod:`we_common.action_metrics`, the functions the offline evaluation scores its episodes with.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -41,19 +39,19 @@ import numpy.typing as npt
 from we_common.action_metrics import action_acceptance, mean_cosine_distance
 
 from we_bringup.errors import BringupError
+from we_bringup.pairing import MAX_LATENCY_NS, pair_twists
 
 __all__ = [
     "TRANSITIONS",
     "EpisodeRecord",
     "EpisodeState",
     "EpisodeTracker",
-    "StepPairer",
+    "StepLog",
     "episode_entries",
     "format_progress",
 ]
 
 FloatArray = npt.NDArray[np.float64]
-_MAX_PENDING = 100  # human twists kept for an answer (3 s at 30 Hz)
 
 
 class EpisodeState(enum.Enum):
@@ -130,70 +128,62 @@ def _outcome(status: Mapping[str, Any]) -> str:
     return str(status.get("failure_reason") or "failure")
 
 
-class StepPairer:
-    """Pairs each filtered twist with the human twist it answers (see the module docstring).
+class StepLog:
+    """The human and filtered twists of one episode as a subscriber received them; :meth:`steps`
+    pairs them (:func:`we_bringup.pairing.pair_twists`, the bag summary's rule).
 
-    The filter stamps its output with its clock when it steps on a human twist (``output_stamp:
-    now``), and every node shares one clock (the system's, or sim_robot's ``/clock``), so a
-    filtered twist answers the newest unanswered human twist stamped at or before it. Matching
-    by stamp rather than by arrival keeps the pairs right when this subscriber receives the
-    filtered twist of step k after the human twist of step k + 1 (a loaded machine). Human twists
-    older than the one answered were never answered (``unanswered``).
+    Stamps and receive times are ns on one clock (the nodes' clock: the system's, or
+    sim_robot's ``/clock``). A human gripper command belongs to the latest human twist (the
+    operator publishes it right after the twist); a filtered twist takes the filter's gripper
+    command last received.
     """
 
     def __init__(self) -> None:
-        self._pending: deque[tuple[int, FloatArray]] = deque()  # (stamp, u_H (7,)) unanswered
+        self._human: list[tuple[int, int]] = []  # (stamp, received)
+        self._u_h: list[FloatArray] = []
+        self._filtered: list[tuple[int, int]] = []
+        self._u_con: list[FloatArray] = []
         self._human_gripper = 0.0
         self._filtered_gripper = 0.0
-        self.unanswered = 0
 
-    def on_human_twist(self, twist: Sequence[float], stamp_ns: int = 0) -> None:
-        u_h = np.append(np.asarray(twist, dtype=np.float64), self._human_gripper)
-        self._pending.append((int(stamp_ns), u_h))
-        while len(self._pending) > _MAX_PENDING:
-            self._pending.popleft()
-            self.unanswered += 1
+    def on_human_twist(self, twist: Sequence[float], stamp_ns: int, received_ns: int) -> None:
+        self._human.append((int(stamp_ns), int(received_ns)))
+        self._u_h.append(np.append(np.asarray(twist, dtype=np.float64), self._human_gripper))
 
     def on_human_gripper(self, value: float) -> None:
         self._human_gripper = float(value)
-        if self._pending:  # the gripper command of the latest human step
-            self._pending[-1][1][6] = self._human_gripper
+        if self._u_h:  # the gripper command of the latest human step
+            self._u_h[-1][6] = self._human_gripper
 
     def on_filtered_gripper(self, value: float) -> None:
         self._filtered_gripper = float(value)
 
-    def on_filtered_twist(
-        self, twist: Sequence[float], stamp_ns: int = 0
-    ) -> tuple[FloatArray, FloatArray] | None:
-        """``(u_H, u_con)`` (7,) of the step this filtered twist ends, or None (no step)."""
-        answered = None
-        while self._pending and self._pending[0][0] <= stamp_ns:
-            if answered is not None:
-                self.unanswered += 1
-            answered = self._pending.popleft()
-        if answered is None:
-            return None
-        u_con = np.append(np.asarray(twist, dtype=np.float64), self._filtered_gripper)
-        return answered[1], u_con
+    def on_filtered_twist(self, twist: Sequence[float], stamp_ns: int, received_ns: int) -> None:
+        self._filtered.append((int(stamp_ns), int(received_ns)))
+        self._u_con.append(np.append(np.asarray(twist, dtype=np.float64), self._filtered_gripper))
 
-    def take_unanswered(self) -> int:
-        """The unanswered count since the last call."""
-        count, self.unanswered = self.unanswered, 0
-        return count
+    def steps(self, max_latency_ns: int = MAX_LATENCY_NS) -> tuple[FloatArray, FloatArray, int]:
+        """``(u_H, u_con)`` (n, 7) of the n steps in stamp order, and the unanswered count."""
+        pairing = pair_twists(self._human, self._filtered, max_latency_ns)
+        u_h = np.array([self._u_h[i] for i, _ in pairing.pairs]).reshape(-1, 7)
+        u_con = np.array([self._u_con[j] for _, j in pairing.pairs]).reshape(-1, 7)
+        return u_h, u_con, pairing.unanswered
 
 
 class EpisodeTracker:
-    """The watch over the episodes (see the module docstring); ROS-free, fed plain data."""
+    """The watch over the episodes (see the module docstring); ROS-free, fed plain data.
 
-    def __init__(self) -> None:
+    The twists go to :attr:`step_log` while an episode runs; ``max_latency_ns`` bounds a
+    step's latency (the filter's ``human_timeout_s``)."""
+
+    def __init__(self, max_latency_ns: int = MAX_LATENCY_NS) -> None:
         self.state = EpisodeState.WAITING
         self.records: list[EpisodeRecord] = []
         self._episode: int | None = None  # sim_robot's episode number of the current one
         self._seed = 0
         self._started_wall_s = 0.0
-        self._u_h: list[FloatArray] = []
-        self._u_con: list[FloatArray] = []
-        self._unanswered = 0
+        self._max_latency_ns = int(max_latency_ns)
+        self._log = StepLog()
 
     def _go(self, event: str) -> None:
         try:
@@ -213,6 +203,7 @@ class EpisodeTracker:
             if episode != self._episode or not done:
                 return None
             self._go("done")
+            u_h, u_con, unanswered = self._log.steps(self._max_latency_ns)
             record = EpisodeRecord(
                 index=len(self.records),
                 episode=episode,
@@ -220,10 +211,10 @@ class EpisodeTracker:
                 outcome=_outcome(status),
                 duration_s=float(status.get("elapsed", math.nan)),
                 wall_s=wall_s - self._started_wall_s,
-                steps=len(self._u_h),
-                unanswered=self._unanswered,
-                cosine_distance_eq7=self._metric(mean_cosine_distance),
-                action_acceptance_eq8=self._metric(action_acceptance),
+                steps=len(u_h),
+                unanswered=unanswered,
+                cosine_distance_eq7=_metric(mean_cosine_distance, u_h, u_con),
+                action_acceptance_eq8=_metric(action_acceptance, u_h, u_con),
             )
             self.records.append(record)
             return record
@@ -232,25 +223,25 @@ class EpisodeTracker:
             self._go("running")
             self._episode, self._seed = episode, int(status.get("seed", 0))
             self._started_wall_s = wall_s
-            self._u_h, self._u_con, self._unanswered = [], [], 0
+            self._log = StepLog()
         return None
 
-    def on_step(self, u_h: FloatArray, u_con: FloatArray, unanswered: int = 0) -> None:
-        """One filter step (:meth:`StepPairer.on_filtered_twist`); kept only while running."""
-        if self.state is EpisodeState.RUNNING:
-            self._u_h.append(u_h)
-            self._u_con.append(u_con)
-            self._unanswered += unanswered
+    @property
+    def step_log(self) -> StepLog | None:
+        """The running episode's twists, to add to; None while no episode runs (a twist then
+        belongs to no episode)."""
+        return self._log if self.state is EpisodeState.RUNNING else None
 
     @property
     def current_episode(self) -> int | None:
         """sim_robot's number of the episode running or last ended."""
         return self._episode
 
-    def _metric(self, function) -> float:
-        if not self._u_h:
-            return math.nan
-        return function(np.array(self._u_h), np.array(self._u_con), error=BringupError)
+
+def _metric(function, u_h: FloatArray, u_con: FloatArray) -> float:
+    if not len(u_h):
+        return math.nan
+    return function(u_h, u_con, error=BringupError)
 
 
 def format_progress(record: EpisodeRecord, total: int | None, mode: str) -> str:

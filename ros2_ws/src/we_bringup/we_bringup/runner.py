@@ -700,7 +700,11 @@ def run(options: RunOptions, duration_s: float | None, *, stop_flag: StopFlag) -
         scene_video.unlink()
     live_video = scene_video if options.live_camera else None
     supervisor = EpisodeSupervisor(
-        pipeline.namespace, prepared.env, mode=options.mode, video=live_video
+        pipeline.namespace,
+        prepared.env,
+        mode=options.mode,
+        video=live_video,
+        use_sim_time=options.use_sim_time,
     )
     labels = ", ".join(c.label for c in prepared.commands)
     print(f"{PROG}: starting {labels}; logs in {prepared.log_dir}")

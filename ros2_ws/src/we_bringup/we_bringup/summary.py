@@ -5,10 +5,11 @@ during ``we_pipeline``) and gives
 
 * per topic: message count, first/last log time, rate (``(count - 1) / (last - first)``);
 * the latency from human twist to filtered twist (p50, p99, max, in ms) over the pairs of
-  :func:`pair_outputs_with_inputs`: the filter steps once per human twist, in frame order, within
-  ``human_timeout_s`` of the frame, and stamps its output when it received the human twist, so
-  the pairs are the order-preserving matching of the two topics whose filtered stamps lie
-  closest to the recorder's receive times of the human twists. Two figures per pair:
+  :func:`we_bringup.pairing.pair_twists` (the live episode supervisor's rule too): the filter
+  steps once per human twist, in frame order, within ``human_timeout_s`` of the frame, and
+  stamps its output when it received the human twist, so the pairs are the order-preserving
+  matching of the two topics whose filtered stamps lie closest to the recorder's receive times
+  of the human twists. Two figures per pair:
 
   - **stamp latency**: ``header.stamp`` of the filtered twist minus ``header.stamp`` of its
     human twist. The hand tracker stamps a frame when it reads it, before MediaPipe runs; the
@@ -46,9 +47,9 @@ from typing import Any
 import numpy as np
 from we_bags.bag_io import bag_topics, read_bag, verify_bag
 from we_filter.errors import WEFilterError
-from we_filter.parameters import PARAMETERS as FILTER_PARAMETERS
 
 from we_bringup.errors import BringupError
+from we_bringup.pairing import MAX_LATENCY_NS, NS_PER_S, pair_outputs_with_inputs, pair_twists
 from we_bringup.pipeline import NAMESPACE
 
 __all__ = [
@@ -60,12 +61,6 @@ __all__ = [
     "pair_outputs_with_inputs",
     "summarize_bag",
 ]
-
-NS_PER_S = 1_000_000_000
-# we_filter's default human_timeout_s: no step answers a human twist older than this.
-MAX_LATENCY_NS = round(
-    next(spec.default for spec in FILTER_PARAMETERS if spec.name == "human_timeout_s") * NS_PER_S
-)
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,84 +153,6 @@ class BagSummary:
         return data
 
 
-def pair_outputs_with_inputs(
-    input_stamps_ns: Sequence[int],
-    input_receipts_ns: Sequence[int],
-    output_stamps_ns: Sequence[int],
-    max_latency_ns: int = MAX_LATENCY_NS,
-) -> tuple[list[tuple[int, int]], int, int]:
-    """Pair each filtered twist with the human twist that caused it.
-
-    Per human twist, sorted by stamp: its ``header.stamp`` (when the hand tracker read the
-    frame) and when a subscriber (the recorder, a test's probe) received it. Per filtered twist,
-    sorted: its ``header.stamp``, the filter's clock at the step (``output_stamp: now``), which
-    is when the filter received the human twist. All on one clock.
-
-    What is known of the filter: it steps once per human twist, in arrival order, which is frame
-    order; it stamps the output at or after the frame and less than ``max_latency_ns`` after it
-    (its ``human_timeout_s``, default 0.2 s: an older input is dropped); and it received the
-    input when the subscriber did, give or take both processes' scheduling. So the pairs are
-    the order-preserving matching (output k answers an earlier human twist than output k + 1
-    does) of those candidates that maximises the sum of ``max_latency_ns - |output stamp -
-    input receipt|``: as many pairs as the order allows, then the closest in receive time. A
-    dropped input never shifts the pairs after it (each shifted pair would be a human period
-    off), and two jittered neighbours pair the right way round. Outputs left over are the
-    dead-man's and clock jumps' zeros (stamped at least the timeout after the last input) or
-    answers to inputs not recorded; inputs left over were dropped or their output not recorded.
-
-    Returns ``(pairs as (input index, output index) in order, unpaired inputs, unpaired
-    outputs)``.
-    """
-    inputs = np.asarray(input_stamps_ns, dtype=np.int64)
-    receipts = np.asarray(input_receipts_ns, dtype=np.int64)
-    outputs = np.asarray(output_stamps_ns, dtype=np.int64)
-    if receipts.shape != inputs.shape:
-        raise BringupError(f"{len(inputs)} input stamps but {len(receipts)} receive times")
-    # Maximum-weight chain of candidate pairs increasing in both indices: outputs in order, a
-    # Fenwick tree over input indices holding the best chain ending at or before each input.
-    size = len(inputs)
-    tree_value = [0] * (size + 1)
-    tree_node = [-1] * (size + 1)
-    nodes: list[tuple[int, int, int]] = []  # (input, output, previous node)
-
-    def best_before(i: int) -> tuple[int, int]:  # best chain over inputs < i
-        value, node, k = 0, -1, i
-        while k > 0:
-            if tree_value[k] > value:
-                value, node = tree_value[k], tree_node[k]
-            k -= k & -k
-        return value, node
-
-    def offer(i: int, value: int, node: int) -> None:
-        k = i + 1
-        while k <= size:
-            if value > tree_value[k]:
-                tree_value[k], tree_node[k] = value, node
-            k += k & -k
-
-    best_value, best_node = 0, -1
-    for j, stamp in enumerate(outputs):
-        low = int(np.searchsorted(inputs, stamp - max_latency_ns, side="right"))
-        high = int(np.searchsorted(inputs, stamp, side="right"))
-        chains = []
-        for i in range(low, high):
-            before, node = best_before(i)
-            skew = min(abs(int(stamp) - int(receipts[i])), max_latency_ns - 1)
-            chains.append((i, before + max_latency_ns - skew, node))
-        for i, value, node in chains:  # after the queries: one output pairs at most once
-            nodes.append((i, j, node))
-            offer(i, value, len(nodes) - 1)
-            if value > best_value:
-                best_value, best_node = value, len(nodes) - 1
-    pairs: list[tuple[int, int]] = []
-    node = best_node
-    while node >= 0:
-        i, j, node = nodes[node]
-        pairs.append((i, j))
-    pairs.reverse()
-    return pairs, len(inputs) - len(pairs), len(outputs) - len(pairs)
-
-
 def _stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * NS_PER_S + int(msg.header.stamp.nanosec)
 
@@ -314,22 +231,12 @@ def summarize_bag(
         )
         for topic, stamps in sorted(times.items())
     )
-    human.sort(key=lambda logged_stamp: logged_stamp[1])
-    filtered.sort(key=lambda logged_stamp: logged_stamp[1])
-    pairs, lone_human, lone_filtered = pair_outputs_with_inputs(
-        [stamp for _, stamp in human],
-        [logged for logged, _ in human],
-        [stamp for _, stamp in filtered],
+    pairing = pair_twists(
+        [(stamp, logged) for logged, stamp in human],
+        [(stamp, logged) for logged, stamp in filtered],
         max_latency_ns,
     )
-    logged = [t for t, _ in filtered]
-    if logged:
-        paired = {i for i, _ in pairs}
-        lone_human = sum(
-            1
-            for i, (t, _) in enumerate(human)
-            if min(logged) <= t <= max(logged) and i not in paired
-        )
+    pairs = pairing.pairs
     receive = [filtered[j][0] - human[i][0] for i, j in pairs]
     stamp = [filtered[j][1] - human[i][1] for i, j in pairs]
     xyz = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
@@ -343,8 +250,8 @@ def summarize_bag(
         topics=topics,
         human_twists=len(human),
         filtered_twists=len(filtered),
-        unpaired_human=lone_human,
-        unpaired_filtered=lone_filtered,
+        unpaired_human=pairing.unanswered,
+        unpaired_filtered=pairing.unpaired_filtered,
         unreadable_status=bad_status,
         receive_latency=LatencyStats.of(receive),
         stamp_latency=LatencyStats.of(stamp),

@@ -10,8 +10,10 @@ children's, from their environment), spun by a SingleThreadedExecutor in a daemo
 runner's main thread polls :meth:`EpisodeSupervisor.ended`.
 
 Its subscriptions are best effort (they match reliable and best-effort publishers alike) with a
-deep queue; steps are paired by stamp (:class:`~we_bringup.episodes.StepPairer`), so the order
-in which the supervisor receives a human twist and the filter's answer does not matter.
+deep queue; each twist is kept with its stamp and the time it arrived (on the nodes' clock:
+``use_sim_time`` when they follow ``/clock``), and at an episode's end the steps are paired by
+:func:`we_bringup.pairing.pair_twists`, the bag summary's rule, so the order in which the
+supervisor receives a human twist and the filter's answer does not matter.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from we_common.interfaces import (
 )
 
 from we_bringup.episode_video import EpisodeVideo
-from we_bringup.episodes import EpisodeRecord, EpisodeState, EpisodeTracker, StepPairer
+from we_bringup.episodes import EpisodeRecord, EpisodeState, EpisodeTracker
 from we_bringup.errors import BringupError
 
 __all__ = ["DDS_VARIABLES", "EpisodeSupervisor"]
@@ -61,7 +63,7 @@ def _stamp_ns(msg) -> int:
 class EpisodeSupervisor:
     """See the module docstring. ``env`` is the children's environment (its DDS settings are
     applied to this process before rclpy starts); ``video`` is where the episodes' video goes
-    (None: no video)."""
+    (None: no video); ``use_sim_time``: the nodes' clock is ``/clock`` (receive times on it)."""
 
     def __init__(
         self,
@@ -71,11 +73,13 @@ class EpisodeSupervisor:
         mode: str,
         video: Path | None = None,
         video_fps: float = 10.0,
+        use_sim_time: bool = False,
     ) -> None:
         import rclpy
         from geometry_msgs.msg import TwistStamped
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import Parameter
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import Image
         from std_msgs.msg import Float64, String
@@ -85,7 +89,6 @@ class EpisodeSupervisor:
                 os.environ[name] = env[name]
         self._lock = threading.Lock()
         self.tracker = EpisodeTracker()
-        self._pairer = StepPairer()
         self._ended: list[EpisodeRecord] = []
         self.video = None if video is None else EpisodeVideo(video, video_fps, mode)
         self.statuses = 0
@@ -93,7 +96,10 @@ class EpisodeSupervisor:
         self._context = Context()
         rclpy.init(context=self._context)
         self.node = rclpy.create_node(
-            "we_pipeline_supervisor", namespace=namespace, context=self._context
+            "we_pipeline_supervisor",
+            namespace=namespace,
+            context=self._context,
+            parameter_overrides=[Parameter("use_sim_time", value=bool(use_sim_time))],
         )
         qos = QoSProfile(depth=_QUEUE, reliability=ReliabilityPolicy.BEST_EFFORT)
         sub = self.node.create_subscription
@@ -136,27 +142,33 @@ class EpisodeSupervisor:
                 if self.video is not None:
                     self.video.end_episode(record.index, record.outcome, record.duration_s)
             elif before is not EpisodeState.RUNNING and self.tracker.state is EpisodeState.RUNNING:
-                self._pairer = StepPairer()
                 if self.video is not None:
                     self.video.discard()
 
+    def _received_ns(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
     def _on_human_twist(self, msg) -> None:
+        received = self._received_ns()
         with self._lock:
-            self._pairer.on_human_twist(_twist(msg), _stamp_ns(msg))
+            if (log := self.tracker.step_log) is not None:
+                log.on_human_twist(_twist(msg), _stamp_ns(msg), received)
 
     def _on_human_gripper(self, msg) -> None:
         with self._lock:
-            self._pairer.on_human_gripper(msg.data)
+            if (log := self.tracker.step_log) is not None:
+                log.on_human_gripper(msg.data)
 
     def _on_filtered_gripper(self, msg) -> None:
         with self._lock:
-            self._pairer.on_filtered_gripper(msg.data)
+            if (log := self.tracker.step_log) is not None:
+                log.on_filtered_gripper(msg.data)
 
     def _on_filtered_twist(self, msg) -> None:
+        received = self._received_ns()
         with self._lock:
-            step = self._pairer.on_filtered_twist(_twist(msg), _stamp_ns(msg))
-            if step is not None:
-                self.tracker.on_step(*step, self._pairer.take_unanswered())
+            if (log := self.tracker.step_log) is not None:
+                log.on_filtered_twist(_twist(msg), _stamp_ns(msg), received)
 
     def _on_image(self, msg) -> None:
         if msg.encoding != "rgb8":
