@@ -3,13 +3,16 @@
 Plain data in (the object's pose and contacts at a simulated time), a frozen ``TaskStatus`` out;
 no simulator here. Definitions, all in the base frame:
 
-- grasped: both fingers touch the object with the gripper open by at least half the object's
-  thinner side (closed fingers pushing it are not a grasp). A grasp lost for less than
-  ``grasp_hold_time`` still counts, so contact flicker is not mistaken for a release.
-- lifted (latched): grasped with the object's bottom above the holder's rim.
+- holding: now, both fingers touch the object with the gripper open by at least half the
+  object's thinner side (closed fingers pushing it are not a grasp). For the failures below a
+  hold lost for less than ``grasp_hold_time`` still counts, so contact flicker is not mistaken
+  for a release.
+- grasped (latched): holding at some time during the episode. A successful episode ends with the
+  object released in the bin, so holding is false then while grasped stays true.
+- lifted (latched): holding with the object's bottom above the holder's rim.
 - in the bin: the object's centre inside the bin's footprint, below its rim plus half the
   object's length, and no part of the robot touching it.
-- knocked over (failure): before it was lifted, the object not grasped and either tilted more
+- knocked over (failure): before it was lifted, the object not held and either tilted more
   than ``tilt_threshold`` from upright or out of the holder.
 - dropped (failure): after it was lifted, released outside the bin and come to rest (or off the
   table).
@@ -64,10 +67,12 @@ class ObjectState:
 
 @dataclass(frozen=True)
 class TaskStatus:
-    """Where the episode stands. ``elapsed`` is simulated time (s) since the reset."""
+    """Where the episode stands. ``elapsed`` is simulated time (s) since the reset; ``grasped``
+    is latched (held at some time in the episode), ``holding`` is now (the module docstring)."""
 
     elapsed: float = 0.0
     grasped: bool = False
+    holding: bool = False
     lifted: bool = False
     in_bin: bool = False
     knocked_over: bool = False
@@ -151,12 +156,12 @@ class TaskMonitor:
         tilt = tilt_of(orientation)
         bottom = position - half_length * _z_axis(orientation)
 
-        grasped = (
+        holding = (
             state.left_finger_contact
             and state.right_finger_contact
             and state.gripper_opening >= self._min_grasp_opening
         )
-        if grasped:
+        if holding:
             self._last_grasp_time = t
         held = t - self._last_grasp_time <= self._grasp_hold_time
         holder_xy = np.asarray(layout.holder_position)
@@ -166,7 +171,7 @@ class TaskMonitor:
             and bottom[2] <= layout.holder_height + _HOLDER_TOLERANCE
         )
         lifted = self._status.lifted or (
-            grasped and bottom[2] > layout.holder_height + _HOLDER_TOLERANCE
+            holding and bottom[2] > layout.holder_height + _HOLDER_TOLERANCE
         )
         bin_xy = np.asarray(layout.bin_position)
         in_bin = (
@@ -197,7 +202,8 @@ class TaskMonitor:
                 reason = "timeout"
         self._status = TaskStatus(
             elapsed=float(t),
-            grasped=bool(grasped),
+            grasped=bool(self._status.grasped or holding),
+            holding=bool(holding),
             lifted=bool(lifted),
             in_bin=bool(in_bin),
             knocked_over=bool(knocked_over),

@@ -65,6 +65,7 @@ def test_closed_fingers_pushing_the_object_are_not_a_grasp():
     pushed = _state(IN_HOLDER + np.array([0.05, 0.0, 0.0]), fingers=(True, True), opening=0.0)
     status = _monitor().update(0.5, pushed)
     assert not status.grasped
+    assert not status.holding
     assert status.knocked_over
 
 
@@ -91,6 +92,27 @@ def test_released_in_the_bin_succeeds_after_settling():
     assert status.in_bin
     assert status.completion_time == pytest.approx(3.3)
     assert not status.failed
+
+
+def test_a_success_reports_the_object_grasped_though_it_ends_released():
+    monitor = _monitor()
+    before = monitor.update(1.0, _state(IN_HOLDER))
+    assert (before.grasped, before.holding) == (False, False)
+    held = monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
+    assert (held.grasped, held.holding) == (True, True)
+    monitor.update(3.0, _state(IN_BIN, LYING))
+    status = monitor.update(3.3, _state(IN_BIN, LYING))
+    assert status.success
+    assert (status.grasped, status.holding, status.lifted) == (True, False, True)
+    assert json.loads(status.to_json())["grasped"] is True
+
+
+def test_grasped_starts_false_again_after_a_reset():
+    monitor = _monitor()
+    monitor.update(2.0, _grasped(IN_HOLDER + np.array([0.0, 0.0, 0.15])))
+    monitor.reset()
+    status = monitor.update(0.1, _state(IN_HOLDER))
+    assert (status.grasped, status.holding) == (False, False)
 
 
 def test_object_moving_in_the_bin_has_not_succeeded_yet():

@@ -100,7 +100,9 @@ class LatencyStats:
 
 @dataclass(frozen=True, slots=True)
 class EpisodeOutcome:
-    """The last ``task_status`` of one episode (``elapsed``: simulated seconds)."""
+    """The last ``task_status`` of one episode (``elapsed``: simulated seconds). ``grasped`` and
+    ``lifted`` are latched by sim_robot's monitor: the object was held (lifted) at some time in
+    the episode, so a success, which ends with the object released in the bin, has both."""
 
     episode: int
     success: bool
