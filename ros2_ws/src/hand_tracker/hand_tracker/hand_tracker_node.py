@@ -8,7 +8,8 @@ the `source` parameter, an OpenCV source (device index, video file or folder of 
 at `source_fps`.
 Publishes `hand_tracked` every frame; `human_twist` and `human_gripper` only while a hand is
 tracked, plus one zero when tracking is lost (`hand_tracker.presence`); `hand_pose` while a hand
-is seen and, when `publish_image` is true, `hand_image` (names from `we_common.interfaces`).
+is seen and, when `publish_image` is true and someone subscribes to it, `hand_image` (names
+from `we_common.interfaces`).
 """
 
 from __future__ import annotations
@@ -89,7 +90,11 @@ class HandTrackerNode(Node):
             if not self._zero_stamp_warned:
                 self.get_logger().warning("image stamps are zero: using the node's clock instead")
                 self._zero_stamp_warned = True
-        self._publish(self.session.on_image(image_data(msg), stamp, msg.header.frame_id))
+        self._publish(
+            self.session.on_image(
+                image_data(msg), stamp, msg.header.frame_id, self._image_subscribed()
+            )
+        )
 
     def _on_depth(self, msg: Image) -> None:
         refusal = self.session.on_depth(image_data(msg), stamp_ns(msg.header.stamp))
@@ -109,7 +114,10 @@ class HandTrackerNode(Node):
             self._timer.cancel()
             self._publish(self.session.zero_output(stamp))
             return
-        self._publish(self.session.on_frame(frame, stamp))
+        self._publish(self.session.on_frame(frame, stamp, image_wanted=self._image_subscribed()))
+
+    def _image_subscribed(self) -> bool:
+        return self._image_pub is not None and self._image_pub.get_subscription_count() > 0
 
     def _publish(self, out: FrameOutput) -> None:
         if out.refusal is not None:

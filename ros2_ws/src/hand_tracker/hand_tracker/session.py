@@ -96,22 +96,30 @@ class HandTrackerSession:
             return f"depth image refused: {err}"
         return None
 
-    def on_image(self, image: ImageData, stamp_ns: int, frame_id: str = "") -> FrameOutput:
-        """Process a sensor_msgs/Image (bgr8, rgb8 or mono8) stamped `stamp_ns`."""
+    def on_image(
+        self, image: ImageData, stamp_ns: int, frame_id: str = "", image_wanted: bool = True
+    ) -> FrameOutput:
+        """Process a sensor_msgs/Image (bgr8, rgb8 or mono8) stamped `stamp_ns` (see
+        `on_frame` for `image_wanted`)."""
         try:
             frame = image_to_bgr(image)
         except HandTrackerError as err:
             return self.zero_output(stamp_ns, frame_id, f"image refused: {err}")
-        return self.on_frame(frame, stamp_ns, frame_id)
+        return self.on_frame(frame, stamp_ns, frame_id, image_wanted)
 
-    def on_frame(self, frame_bgr: Any, stamp_ns: int, frame_id: str = "") -> FrameOutput:
-        """Process a BGR (H, W, 3) uint8 frame taken at `stamp_ns` (ns)."""
+    def on_frame(
+        self, frame_bgr: Any, stamp_ns: int, frame_id: str = "", image_wanted: bool = True
+    ) -> FrameOutput:
+        """Process a BGR (H, W, 3) uint8 frame taken at `stamp_ns` (ns).
+
+        The annotated image is drawn when `publish_image` is set and `image_wanted` (the node:
+        someone subscribes to it), since drawing and converting it costs a tenth of a frame."""
         try:
             obs = self.tracker.process(frame_bgr, int(stamp_ns) * 1e-9, self._depth_for(stamp_ns))
         except (HandTrackerError, TypeError) as err:
             return self.zero_output(stamp_ns, frame_id, f"frame refused: {err}")
         annotated = None
-        if self.config.publish_image:
+        if self.config.publish_image and image_wanted:
             annotated = bgr_to_image(annotate(frame_bgr, obs))
         tracked = obs.engaged
         return FrameOutput(

@@ -35,7 +35,14 @@ from .one_euro import OneEuroFilter
 from .palm import PalmModel, PalmPose
 from .ranges import INT64_MAX, POSITIVE, Bounds, check_ranges
 
-__all__ = ["Clutch", "HandObservation", "HandTracker", "Smoothing", "validate_frame"]
+__all__ = [
+    "Clutch",
+    "HandObservation",
+    "HandTracker",
+    "Smoothing",
+    "bgr_to_rgb",
+    "validate_frame",
+]
 
 _NAN3 = np.full(3, np.nan)
 _NAN4 = np.full(4, np.nan)
@@ -121,6 +128,14 @@ def validate_frame(frame: object) -> npt.NDArray[np.uint8]:
     return frame
 
 
+def bgr_to_rgb(frame_bgr: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    """A contiguous RGB copy of a (H, W, 3) uint8 BGR frame, by OpenCV: the numpy copy of the
+    reversed channel view takes ten times as long or more (docs/hand_tracker.md, "Frame rate")."""
+    import cv2
+
+    return cv2.cvtColor(np.ascontiguousarray(frame_bgr), cv2.COLOR_BGR2RGB)
+
+
 class HandTracker:
     """Turns a stream of frames into `HandObservation`s (pose, aperture, twist, gripper command).
 
@@ -173,8 +188,7 @@ class HandTracker:
         """
         frame = validate_frame(frame_bgr)
         self._check_stamp(stamp_s)
-        rgb = np.ascontiguousarray(frame[:, :, ::-1])
-        hand = self.detector.detect(rgb)
+        hand = self.detector.detect(bgr_to_rgb(frame))
         return self.process_landmarks(hand, (frame.shape[1], frame.shape[0]), stamp_s, depth_m)
 
     def process_landmarks(

@@ -154,18 +154,36 @@ def test_lost_hand_publishes_one_zero_twist_then_only_hand_tracked(
 def test_annotated_image_is_published_when_enabled(
     make_node, probe, spin_until, make_landmarks, blank_frame
 ):
-    make_node(
+    node = make_node(
         HandTrackerNode,
         namespace="/teleop",
         detector=Script([make_landmarks()]),
         parameter_overrides=[Parameter("publish_image", value=True)],
     )
+    assert spin_until(lambda: node.count_subscribers(f"/teleop/{HAND_IMAGE}") > 0)
     probe.camera.publish(image_msg(blank_frame, NS))
     assert spin_until(lambda: probe.got["image"])
     image = probe.got["image"][0]
     assert (image.width, image.height, image.encoding) == (160, 120, "bgr8")
     assert image.header.stamp.sec == 1
     assert any(bytes(image.data))
+
+
+def test_annotated_image_is_not_drawn_while_nobody_subscribes(make_node, make_landmarks):
+    node = make_node(
+        HandTrackerNode,
+        namespace="/teleop",
+        detector=Script([make_landmarks()]),
+        parameter_overrides=[Parameter("publish_image", value=True)],
+    )
+    assert node.count_subscribers(f"/teleop/{HAND_IMAGE}") == 0
+    drawn = []
+    node._publish = drawn.append  # what the session hands the publishers, per frame
+    node._on_image(image_msg(np.zeros((120, 160, 3), np.uint8), NS))
+    assert len(drawn) == 1
+    assert drawn[0].annotated is None
+    assert drawn[0].observation is not None
+    assert drawn[0].observation.detected
 
 
 def test_folder_source_is_played_then_a_zero_twist_ends_it(

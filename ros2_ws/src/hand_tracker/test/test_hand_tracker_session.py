@@ -187,6 +187,17 @@ def test_annotated_image_is_produced_when_enabled(moving_hand, blank_frame):
     assert session_for(moving_hand).on_frame(blank_frame, NS).annotated is None
 
 
+def test_annotated_image_is_not_drawn_when_not_wanted(moving_hand, blank_frame):
+    session = session_for(moving_hand, publish_image=True)
+    out = session.on_frame(blank_frame, NS, image_wanted=False)
+    assert out.annotated is None
+    assert out.observation is not None
+    assert out.observation.detected
+    image = session.on_image(bgr_to_image(blank_frame), NS + PERIOD_NS, image_wanted=False)
+    assert image.annotated is None
+    assert session.on_frame(blank_frame, NS + 2 * PERIOD_NS).annotated is not None
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [({"robot_frame": ""}, "robot_frame"), ({"depth_scale": 0.0}, "depth_scale")],

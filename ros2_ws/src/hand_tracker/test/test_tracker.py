@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hand_tracker.errors import HandTrackerError
 from hand_tracker.mapping import TwistMapping
-from hand_tracker.tracker import Clutch, HandTracker
+from hand_tracker.tracker import Clutch, HandTracker, bgr_to_rgb
 from scipy.spatial.transform import Rotation
 
 DT = 1 / 30
@@ -181,6 +181,19 @@ def test_frames_go_through_the_injected_detector_as_rgb(make_landmarks):
     obs = HandTracker(Recorder()).process(frame, 0.0)
     assert obs.detected
     assert seen[0][0, 0].tolist() == [0, 0, 255]
+
+
+@pytest.mark.parametrize(
+    "view",
+    [lambda f: f, lambda f: f[10:-10, 20:-20], lambda f: f[:, ::2]],
+    ids=["whole", "cropped", "strided"],
+)
+def test_bgr_to_rgb_is_the_channel_reversal_as_a_contiguous_copy(view):
+    frame = view(np.random.default_rng(3).integers(0, 256, (48, 64, 3), dtype=np.uint8))
+    rgb = bgr_to_rgb(frame)
+    np.testing.assert_array_equal(rgb, frame[:, :, ::-1])
+    assert rgb.flags["C_CONTIGUOUS"]
+    assert not np.shares_memory(rgb, frame)
 
 
 @pytest.mark.parametrize(
