@@ -128,8 +128,8 @@ def _described_nodes(path: Path):
     from we_bringup.pipeline import NODE_LAUNCHES
 
     stem = path.name.removesuffix(".launch.py")
-    if stem == "teleop_sim":
-        entries = node_entries()
+    if stem == "teleop_sim":  # operator:=model (the default) or operator:=hand
+        entries = node_entries("model") + node_entries("hand")
     elif stem == "real_arm":
         entries = real_arm_entries({name: default for name, default, *_ in real_arm_arguments()})
     elif stem in NODE_LAUNCHES:

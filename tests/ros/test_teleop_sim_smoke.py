@@ -1,4 +1,5 @@
-"""Smoke test of teleop_sim.launch.py (we_bringup) on real ROS 2: headless, a video as the hand.
+"""Smoke test of teleop_sim.launch.py (we_bringup) on real ROS 2: headless, ``operator:=hand`` with
+a video as the hand.
 
 All four nodes come up in /teleop, the human and robot twists reach the filter, and the filtered
 twist flows to the simulated arm. Runs through launch_testing in the ROS 2 Jazzy image
@@ -83,6 +84,7 @@ def generate_test_description():
             IncludeLaunchDescription(
                 PythonLaunchDescriptionSource(str(launch_file)),
                 launch_arguments={
+                    "operator": "hand",
                     "source": str(video),
                     "loop": "true",
                     "gui": "false",

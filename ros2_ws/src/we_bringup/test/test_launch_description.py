@@ -21,13 +21,14 @@ from hand_tracker.parameters import PARAMETERS as HAND_TRACKER
 from robot_policy.parameters import PARAMETERS as ROBOT_POLICY
 from sim_robot.parameters import PARAMETERS as SIM_ROBOT
 from we_bringup import launching
+from we_bringup.errors import BringupError
 from we_bringup.launching import (
     launch_arguments,
     node_entries,
     node_launch_arguments,
     node_launch_entry,
 )
-from we_bringup.pipeline import NODE_LAUNCHES, PIPELINE, ArgumentBinding, RemapBinding
+from we_bringup.pipeline import NODE_LAUNCHES, OPERATORS, ArgumentBinding, RemapBinding
 from we_bringup.runner import node_command
 from we_filter.parameters import NODE_MODES
 from we_filter.parameters import PARAMETERS as WE_FILTER
@@ -95,19 +96,60 @@ ARGUMENT_SETS = [
 ]
 
 
+@pytest.mark.parametrize("operator", list(OPERATORS))
 @pytest.mark.parametrize("values", ARGUMENT_SETS, ids=lambda v: ",".join(v) or "defaults")
-def test_the_launch_file_and_the_runner_start_the_same_nodes(values):
-    arguments = PIPELINE.argument_values(**values)
-    launched = [_from_launch(e, arguments) for e in node_entries()]
+def test_the_launch_file_and_the_runner_start_the_same_nodes(values, operator):
+    pipeline = OPERATORS[operator]  # we_pipeline --operator OPERATOR
+    arguments = pipeline.argument_values(**values)
+    launched = [_from_launch(e, arguments) for e in node_entries(operator)]
     run = [
-        _from_runner(node_command(node, arguments, namespace=PIPELINE.namespace))
-        for node in PIPELINE.nodes
+        _from_runner(node_command(node, arguments, namespace=pipeline.namespace))
+        for node in pipeline.nodes
     ]
     assert launched == run
 
 
+def _executables(operator=None):
+    entries = node_entries() if operator is None else node_entries(operator)
+    return [executable for _, executable, *_ in entries]
+
+
+def test_the_operator_argument_defaults_to_the_simulated_operator_as_we_pipeline_does():
+    assert (
+        _executables()
+        == _executables("model")
+        == [
+            "sim_robot_node",
+            "robot_policy_node",
+            "we_filter_node",
+            "sim_operator_node",
+        ]
+    )
+
+
+def test_operator_hand_runs_the_hand_tracker_instead_of_the_simulated_operator():
+    assert _executables("hand") == [
+        "sim_robot_node",
+        "robot_policy_node",
+        "we_filter_node",
+        "hand_tracker_node",
+    ]
+
+
+def test_an_unknown_operator_is_refused_naming_the_choices():
+    with pytest.raises(BringupError, match=r"operator:='person' is not one of model, hand"):
+        node_entries("person")
+
+
 def test_the_launch_file_declares_the_pipelines_arguments():
     assert launch_arguments() == (
+        (
+            "operator",
+            "model",
+            "The operator: model (sim_operator, the evaluation's operator model) or hand "
+            "(hand_tracker on source)",
+            ("model", "hand"),
+        ),
         ("mode", "we", "Shared-control filter of we_filter_node", tuple(NODE_MODES)),
         (
             "source",
@@ -177,10 +219,11 @@ def test_a_node_launch_argument_names_a_remapped_topic(label, argument, topic):
 
 def _bindings():
     """(launch file, node package, binding) of every parameter a launch argument sets."""
-    for package, _, _, _, _, overrides, _ in node_entries():
-        for _, value in overrides:
-            if isinstance(value, ArgumentBinding):
-                yield "teleop_sim", package, value
+    for operator in OPERATORS:
+        for package, _, _, _, _, overrides, _ in node_entries(operator):
+            for _, value in overrides:
+                if isinstance(value, ArgumentBinding):
+                    yield f"teleop_sim operator:={operator}", package, value
     for label in NODE_LABELS:
         package, _, _, overrides, _ = node_launch_entry(label)
         for _, value in overrides:

@@ -15,11 +15,13 @@ from we_bringup.pipeline import (
     MODEL_PIPELINE,
     NAMESPACE,
     NODE_LAUNCHES,
+    OPERATOR_ARGUMENT,
     OPERATORS,
     PIPELINE,
     RECORDER,
     RESET_ORDER,
     SCENE_CAMERA,
+    TELEOP_ARGUMENTS,
     ArgumentBinding,
     LaunchArgument,
     NodeDescription,
@@ -51,6 +53,9 @@ def test_the_launch_arguments_are_those_of_teleop_sim():
         ("use_sim_time", "false"),
     ]
     assert PIPELINE.node("we_filter").bindings[0] == ArgumentBinding("mode", "mode", "str")
+    assert (OPERATOR_ARGUMENT, *ARGUMENTS) == TELEOP_ARGUMENTS
+    assert (OPERATOR_ARGUMENT.name, OPERATOR_ARGUMENT.default) == ("operator", "model")
+    assert OPERATOR_ARGUMENT.choices == tuple(OPERATORS) == ("model", "hand")
 
 
 def test_the_hand_tracker_takes_the_video_source():

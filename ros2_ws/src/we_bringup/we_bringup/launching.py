@@ -1,6 +1,7 @@
 """The launch files' contents, built from the one pipeline description (:mod:`we_bringup.pipeline`).
 
-``launch/teleop_sim.launch.py`` is :func:`pipeline_launch_description` (the four nodes), and
+``launch/teleop_sim.launch.py`` is :func:`pipeline_launch_description` (the four nodes of the
+pipeline its ``operator`` argument names: sim_operator or hand_tracker as the operator), and
 ``launch/<node>.launch.py`` is :func:`node_launch_description` of that node (one node alone, with
 the arguments of its :data:`~we_bringup.pipeline.NODE_LAUNCHES` entry plus ``namespace`` and
 ``params_file``). Parameter files are ``config/<node>.yaml`` in we_bringup's share directory.
@@ -36,7 +37,10 @@ from typing import Any
 from we_bringup.errors import BringupError
 from we_bringup.pipeline import (
     NODE_LAUNCHES,
+    OPERATOR_ARGUMENT,
+    OPERATORS,
     PIPELINE,
+    TELEOP_ARGUMENTS,
     ArgumentBinding,
     LaunchArgument,
     Pipeline,
@@ -57,6 +61,7 @@ __all__ = [
     "real_arm_arguments",
     "real_arm_entries",
     "real_arm_launch_description",
+    "teleop_pipeline",
 ]
 
 SHARE_PACKAGE = "we_bringup"  # whose share directory holds config/<node>.yaml
@@ -66,19 +71,27 @@ def _plain(arguments: tuple[LaunchArgument, ...]) -> tuple[tuple, ...]:
     return tuple((a.name, a.default, a.description, a.choices) for a in arguments)
 
 
-def launch_arguments(pipeline: Pipeline = PIPELINE) -> tuple[tuple, ...]:
-    """``(name, default, description, choices or None)`` of every argument of teleop_sim."""
-    return _plain(pipeline.arguments)
+def launch_arguments() -> tuple[tuple, ...]:
+    """``(name, default, description, choices or None)`` of every argument of teleop_sim:
+    ``operator``, then the pipelines' own."""
+    return _plain(TELEOP_ARGUMENTS)
 
 
-def node_entries(pipeline: Pipeline = PIPELINE) -> tuple[tuple, ...]:
-    """Per node of teleop_sim: ``(package, executable, name, namespace, params_files, overrides,
-    remaps)``.
+def teleop_pipeline(operator: str = OPERATOR_ARGUMENT.default) -> Pipeline:
+    """The pipeline teleop_sim starts with ``operator:=<operator>`` (``we_pipeline
+    --operator``'s); :class:`BringupError` naming the choices for another value."""
+    return OPERATORS[OPERATOR_ARGUMENT.check(operator)]
+
+
+def node_entries(operator: str = OPERATOR_ARGUMENT.default) -> tuple[tuple, ...]:
+    """Per node of teleop_sim with ``operator:=<operator>``: ``(package, executable, name,
+    namespace, params_files, overrides, remaps)``.
 
     ``params_files`` are ``(package, "config", file)`` in the package's share directory;
     ``overrides`` are ``(parameter, value)`` in order, where a value bound to a launch argument
     is its :class:`~we_bringup.pipeline.ArgumentBinding`.
     """
+    pipeline = teleop_pipeline(operator)
     entries = []
     for node in pipeline.nodes:
         files = () if node.params_file is None else ((SHARE_PACKAGE, "config", node.params_file),)
@@ -239,14 +252,16 @@ def _node(
     )
 
 
-def pipeline_launch_description(pipeline: Pipeline = PIPELINE):
-    """teleop_sim.launch.py: every node of ``pipeline`` with its parameter file and bindings."""
+def pipeline_launch_description():
+    """teleop_sim.launch.py: every node of the pipeline of its ``operator`` argument, with its
+    parameter file and bindings."""
     from launch import LaunchDescription
 
-    arguments = launch_arguments(pipeline)
+    arguments = launch_arguments()
 
     def nodes(context, given):
-        return [_node(context, given, *_resolved(entry)) for entry in node_entries(pipeline)]
+        operator = context.launch_configurations[OPERATOR_ARGUMENT.name]
+        return [_node(context, given, *_resolved(entry)) for entry in node_entries(operator)]
 
     record, build = _given_then(tuple(a[0] for a in arguments), nodes)
     return LaunchDescription([record, *_declare(arguments), build])

@@ -8,11 +8,14 @@ argument. :mod:`we_bringup.launching` turns it into ``launch_ros`` Nodes (the la
 --params-file FILE -p NAME:=VALUE``, what ``ros2 run`` passes). Change the pipeline here and
 both follow.
 
-The launch arguments (:data:`ARGUMENTS`) are those of ``teleop_sim.launch.py``: ``mode`` (filter),
-``source`` (the hand video: camera index, video file or image folder), ``loop``, ``gui`` and
-``use_sim_time``. Their values are strings, as on a ``ros2 launch`` command line; each binding
-types its parameter (``str`` or ``bool``) the way ``launch_ros.ParameterValue(value_type=...)``
-does, so ``source:=0`` reaches the hand tracker as the string ``"0"`` from both.
+The launch arguments of ``teleop_sim.launch.py`` (:data:`TELEOP_ARGUMENTS`) are ``operator``
+(:data:`OPERATOR_ARGUMENT`: ``model``, the default, or ``hand``, the pipeline of
+:data:`OPERATORS`, as ``we_pipeline --operator``) and the pipelines' own (:data:`ARGUMENTS`):
+``mode`` (filter), ``source`` (the hand video: camera index, video file or image folder; with
+``operator:=hand``), ``loop``, ``gui`` and ``use_sim_time``. Their values are strings, as on
+a ``ros2 launch`` command line; each binding types its parameter (``str`` or ``bool``) the way
+``launch_ros.ParameterValue(value_type=...)`` does, so ``source:=0`` reaches the hand tracker
+as the string ``"0"`` from both.
 
 The recorder (:data:`RECORDER`, ``we_record BAG_DIR``) is one more process of the same kind; only
 the runner starts it (the launch file starts the four nodes).
@@ -43,11 +46,13 @@ __all__ = [
     "NODES",
     "NODE_LAUNCHES",
     "OPERATORS",
+    "OPERATOR_ARGUMENT",
     "PIPELINE",
     "RECORDER",
     "RESET_ORDER",
     "SCENE_CAMERA",
     "SIM_OPERATOR",
+    "TELEOP_ARGUMENTS",
     "VIDEO_ARGUMENT",
     "ArgumentBinding",
     "LaunchArgument",
@@ -412,7 +417,18 @@ MODEL_PIPELINE = Pipeline(
 """The pipeline with the simulated operator (``we_pipeline``'s default, ``--operator model``)."""
 
 OPERATORS: Mapping[str, Pipeline] = MappingProxyType({"model": MODEL_PIPELINE, "hand": PIPELINE})
-"""``we_pipeline --operator``: the pipeline of each operator."""
+"""``we_pipeline --operator`` and ``teleop_sim.launch.py operator:=``: the pipeline of each
+operator."""
+
+OPERATOR_ARGUMENT = LaunchArgument(
+    "operator",
+    "model",
+    "The operator: model (sim_operator, the evaluation's operator model) or hand (hand_tracker "
+    "on source)",
+    choices=tuple(OPERATORS),
+)
+TELEOP_ARGUMENTS: tuple[LaunchArgument, ...] = (OPERATOR_ARGUMENT, *ARGUMENTS)
+"""The launch arguments of ``teleop_sim.launch.py``."""
 
 # Nodes whose ~/reset (std_srvs/Trigger) starts the next episode, in the order the runner calls
 # them: the arm last, so the others have restarted when its new episode begins.
