@@ -29,7 +29,9 @@ receives on a thread; latency = receive time - stamp):
   signal-aware loop), by ``rclpy``'s ``SingleThreadedExecutor.spin()``, by a hand-rolled
   ``spin_once(timeout_sec=0.1)`` loop and by ``rclpy.experimental.EventsExecutor``: idle CPU,
   share answered and p99 at 60 Hz, and whether SIGTERM ends it within 10 s (else SIGKILL:
-  ``ignored_sigterm``). Each in its own process, killed hard when it does not end.
+  ``ignored_sigterm``). Each in its own process, killed hard when it does not end. ``--quick``
+  leaves the EventsExecutor out (a line with ``skipped`` says so): it ignored SIGTERM here, so
+  it costs the 10 s bound every time.
 
 The core step time is bench_filter_step.py's. ``--quick``: small counts and short windows (about a
 minute on a loaded machine; the figures are noisier).
@@ -500,12 +502,17 @@ def bench_processes(quick: bool, log_dir: Path) -> bool:
 
 
 EXECUTORS = ("spin_node", "rclpy_spin", "spin_once_loop", "events_executor")
+# Not in --quick: the EventsExecutor ignores SIGTERM (EXIT_BOUND_S of waiting before SIGKILL) and
+# spins a core, which the other variants' idle CPU would share; the full run measures it.
+NOT_QUICK = ("events_executor",)
 
 
 def bench_executors(driver: Driver, quick: bool, log_dir: Path) -> None:
     """The executor variants of the filter node, each in its own process (started together, idle
-    CPU over the same window, then driven one at a time), each killed hard if SIGTERM fails."""
-    spaces = {kind: f"/bench_{kind}" for kind in EXECUTORS}
+    CPU over the same window, then driven one at a time), each killed hard if SIGTERM fails.
+    ``quick`` leaves out those of :data:`NOT_QUICK` (one line each says so)."""
+    kinds = [kind for kind in EXECUTORS if not (quick and kind in NOT_QUICK)]
+    spaces = {kind: f"/bench_{kind}" for kind in kinds}
     nodes = {
         kind: NodeProcess(
             kind,
@@ -544,6 +551,8 @@ def bench_executors(driver: Driver, quick: bool, log_dir: Path) -> None:
             results[kind]["ignored_sigterm"] = took is None
     for result in results.values():
         emit(**result, **machine())
+    for kind in (k for k in EXECUTORS if k not in kinds):
+        emit(name=f"filter_node.executor.{kind}", skipped="--quick (the full run measures it)")
 
 
 def main(argv: list[str] | None = None) -> int:

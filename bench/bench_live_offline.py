@@ -16,8 +16,10 @@ derives the three from ``SeedSequence(S, spawn_key=(k,))``. So the two run the s
 episodes of the same task, operator profile and filter, but not the same scenes episode by
 episode: agreement is in distribution (rates, means), not per episode.
 
-``--quick``: one episode of ``we`` (about a minute). The live runs take the episodes' simulated
-time at real time (10 MDA timeouts are 10 minutes).
+``--quick``: one episode of ``we`` with a time limit of :data:`QUICK_TIME_LIMIT_S` live and
+offline (it ends as a timeout before the task is done: the run checks that the script works, its
+figures say little; about half a minute). The live runs take the episodes' simulated time at real
+time (10 MDA timeouts are 10 minutes).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from pathlib import Path
 
 PROFILE = "careful"  # sim_operator's default profile
 TIME_LIMIT_S = 60.0  # sim_robot's time_limit_s (we_bringup's config/sim_robot.yaml)
+QUICK_TIME_LIMIT_S = 5.0
 
 
 def emit(**fields: object) -> None:
@@ -66,11 +69,15 @@ def figures(episodes: list[dict], duration_key: str) -> dict[str, object]:
     }
 
 
-def live(work: Path, mode: str, episodes: int, seed: int, timeout_s: float) -> dict | None:
+def live(
+    work: Path, mode: str, episodes: int, seed: int, timeout_s: float, time_limit_s: float
+) -> dict | None:
     out = work / f"live_{mode}"
     argv = [_bin("we_pipeline"), "--episodes", str(episodes), "--mode", mode, "--seed", str(seed)]
     # No camera: the video is not needed here, and its renders are the simulation's largest cost
     argv += ["--out", str(out), "--no-scene-video", "--param", "sim_robot:camera_rate_hz:=0.0"]
+    if time_limit_s != TIME_LIMIT_S:
+        argv += ["--param", f"sim_robot:time_limit_s:={float(time_limit_s)!r}"]  # a double
     started = time.monotonic()
     try:
         result = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s)
@@ -100,10 +107,12 @@ def live(work: Path, mode: str, episodes: int, seed: int, timeout_s: float) -> d
     return row
 
 
-def offline(work: Path, modes: list[str], episodes: int, seed: int) -> dict[str, dict]:
+def offline(
+    work: Path, modes: list[str], episodes: int, seed: int, time_limit_s: float
+) -> dict[str, dict]:
     out = work / "offline"
     argv = [_bin("we_eval"), "--modes", *modes, "--episodes", str(episodes), "--seed", str(seed)]
-    argv += ["--profiles", PROFILE, "--time-limit", f"{TIME_LIMIT_S:g}"]
+    argv += ["--profiles", PROFILE, "--time-limit", f"{time_limit_s:g}"]
     argv += ["--out", str(out), "--no-bags", "--no-plots", "--quiet"]
     started = time.monotonic()
     result = subprocess.run(argv, capture_output=True, text=True)
@@ -125,23 +134,28 @@ def main() -> int:
     parser.add_argument("--modes", nargs="+", default=["we", "mda", "passthrough"])
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true", help="one episode of we")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"one episode of we, time limit {QUICK_TIME_LIMIT_S:g} s",
+    )
     parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()
     modes, episodes = (["we"], 1) if args.quick else (args.modes, args.episodes)
+    limit = QUICK_TIME_LIMIT_S if args.quick else TIME_LIMIT_S
     if episodes < 1:
         parser.error("--episodes must be >= 1")
     with tempfile.TemporaryDirectory(prefix="bench_live_offline_") as tmp:
         work = args.out or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
         load = round(os.getloadavg()[0], 2)
-        offline_rows = offline(work, modes, episodes, args.seed)
+        offline_rows = offline(work, modes, episodes, args.seed, limit)
         live_rows = {}
         for mode in modes:
             # each episode at most the time limit at real time, plus start and resets; a loaded
             # machine runs the simulation slower than real time
-            budget = 120.0 + episodes * TIME_LIMIT_S * 4.0
-            live_rows[mode] = live(work, mode, episodes, args.seed, budget)
+            budget = 120.0 + episodes * limit * 4.0
+            live_rows[mode] = live(work, mode, episodes, args.seed, budget, limit)
         keys = ("success_rate", "mean_duration_s", "mean_success_duration_s",
                 "mean_cosine_distance_eq7", "mean_action_acceptance_eq8")  # fmt: skip
         for mode in modes:
@@ -151,6 +165,7 @@ def main() -> int:
                 mode=mode,
                 episodes=episodes,
                 seed=args.seed,
+                time_limit_s=limit,
                 **{f"{k}_live": (row_live or {}).get(k) for k in keys},
                 **{f"{k}_offline": (row_off or {}).get(k) for k in keys},
                 load_1min_at_start=load,

@@ -28,7 +28,8 @@ Prints one JSON object per line, each with a ``name``:
 Every figure depends on what else runs: the lines carry the 1-minute load average and the number
 of cores. Missed goals are reported with ``"pass": false``; the exit status is 1 only when a
 process failed (did not start, or exited with a status other than 0 after SIGINT). ``--quick``
-runs the model operator's single episode only (about 30 s on a quiet machine).
+runs the model operator's single episode only, without rendering ``episodes.mp4`` from the bag
+afterwards (a third of the run's time; no figure depends on it): about 30 s on a quiet machine.
 """
 
 from __future__ import annotations
@@ -278,6 +279,8 @@ def bench_live(work: Path, operator: str, quick: bool) -> bool:
     tracker: a duration on the generated hand video), then its rates."""
     out = work / f"live_{operator}"
     argv = [str(Path(sys.executable).parent / "we_pipeline"), "--out", str(out), "--seed", "0"]
+    if quick:  # the video is rendered from the bag after the run: it changes none of the rates
+        argv += ["--no-scene-video"]
     if operator == "model":
         argv += ["--episodes", "1" if quick else "2"]
     else:
