@@ -5,6 +5,16 @@ test reading a file outside its package, or a dependency missing from a package.
 
     python tests/standalone/we_standalone.py path      # the workspace directory
     python tests/standalone/we_standalone.py prepare   # remove it, copy ros2_ws/src to <it>/src
+    python tests/standalone/we_standalone.py test COLCON [ARG ...]   # colcon test, two queues
+
+`test` runs `COLCON test ARG ...` in the workspace as two colcon processes at once, each testing one
+package at a time: :data:`SECOND_QUEUE` in one, every other package in the other. That is two
+package suites at a time, as colcon's two parallel workers on a 2-core machine, but colcon's own
+scheduler starts a package's tests only after its dependencies' tests have ended: one core waited
+idle behind we_common, and we_evaluation, the longest suite, came last (211 s of colcon test on a
+quiet 2-core machine; 153 s in each queue). Each queue logs to log/test_<n>; the results are in
+build/<package>/ as before (`colcon test-result` reads them). The status is the first non-zero
+status of the two (colcon test's own: test failures are `colcon test-result`'s).
 
 The directory is `we_ws_<hash of the repository's path>` in the system's temporary directory, so
 two clones do not share one. The copy leaves out build artifacts (__pycache__, *.egg-info, ...).
@@ -24,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+import subprocess
 import sys
 import tempfile
 from fnmatch import fnmatch
@@ -35,6 +46,11 @@ ARTIFACTS = ("__pycache__", "*.egg-info", ".pytest_cache", ".hypothesis")
 BUILD_TREES = ("build", "install", "log")
 ORIGINS_FILE = "import_origins.json"
 _EDITABLE_FINDER_PREFIX = "__editable___"
+# The packages of the second colcon test queue: about half of the package-test time (the
+# build/<package>/pytest.xml times of a quiet fresh-clone run: sim_operator 10 s, we_filter 56 s,
+# we_bags 28 s, we_bringup 59 s; the first queue: we_common 33 s, hand_tracker 10 s, robot_policy
+# 4 s, sim_robot 12 s, we_evaluation 94 s). A new package goes to the first queue.
+SECOND_QUEUE = ("sim_operator", "we_filter", "we_bags", "we_bringup")
 _blocked: list[str] = []
 
 
@@ -93,10 +109,44 @@ def pytest_sessionfinish(session, exitstatus) -> None:
     path.write_text(json.dumps(origins, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
+def queues(workspace: Path) -> list[list[str]]:
+    """The package selections of the two colcon test queues (module docstring)."""
+    present = sorted(p.parent.name for p in (workspace / "src").glob("*/package.xml"))
+    second = [name for name in SECOND_QUEUE if name in present]
+    first = [name for name in present if name not in second]
+    return [["--packages-select", *names] for names in (first, second) if names]
+
+
+def run_tests(colcon: str, colcon_args: list[str], workspace: Path | None = None) -> int:
+    """``colcon test`` of the workspace in two queues at once (module docstring); the status."""
+    workspace = workspace or workspace_dir()
+    one_at_a_time = ("--parallel-workers", "1")
+    processes = [
+        subprocess.Popen(
+            [
+                colcon,
+                "--log-base",
+                f"log/test_{n}",
+                "test",
+                *colcon_args,
+                *one_at_a_time,
+                *selection,
+            ],
+            cwd=workspace,
+        )
+        for n, selection in enumerate(queues(workspace), 1)
+    ]
+    statuses = [process.wait() for process in processes]
+    return next((status for status in statuses if status != 0), 0)
+
+
 def main(argv: list[str]) -> int:
     commands = {"path": workspace_dir, "prepare": prepare}
+    if argv[:1] == ["test"] and len(argv) >= 2:
+        return run_tests(argv[1], argv[2:])
     if len(argv) != 1 or argv[0] not in commands:
-        print(f"usage: {Path(__file__).name} {{{'|'.join(commands)}}}", file=sys.stderr)
+        usage = f"{{{'|'.join(commands)}}} | test COLCON [ARG ...]"
+        print(f"usage: {Path(__file__).name} {usage}", file=sys.stderr)
         return 2
     print(commands[argv[0]]())
     return 0
