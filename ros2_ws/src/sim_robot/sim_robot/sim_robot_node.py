@@ -124,6 +124,8 @@ class SimRobotNode(Node):
             )
 
     def _on_gripper(self, msg: Float64) -> None:
+        # Its own log calls, not a helper shared with _on_twist: rclpy throttles per call site,
+        # so a refused twist must not hide a refused gripper command for a second.
         verdict = self._session.on_gripper(messages.gripper_from_msg(msg))
         if not verdict.accepted:
             self.get_logger().warning(

@@ -36,7 +36,7 @@ from we_common.interfaces import (
 )
 
 from we_bringup.episode_video import EpisodeVideo
-from we_bringup.episodes import EpisodeRecord, EpisodeState, EpisodeTracker
+from we_bringup.episodes import EpisodeRecord, EpisodeState, EpisodeTracker, StepLog
 from we_bringup.errors import BringupError
 
 __all__ = ["DDS_VARIABLES", "EpisodeSupervisor"]
@@ -148,27 +148,27 @@ class EpisodeSupervisor:
     def _received_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds
 
-    def _on_human_twist(self, msg) -> None:
-        received = self._received_ns()
+    def _to_step_log(self, add, *values) -> None:
+        """``add(log, *values)`` on the running episode's :class:`StepLog` (none between
+        episodes)."""
         with self._lock:
-            if (log := self.tracker.step_log) is not None:
-                log.on_human_twist(_twist(msg), _stamp_ns(msg), received)
+            log = self.tracker.step_log
+            if log is not None:
+                add(log, *values)
+
+    def _on_human_twist(self, msg) -> None:
+        twist, stamp = _twist(msg), _stamp_ns(msg)
+        self._to_step_log(StepLog.on_human_twist, twist, stamp, self._received_ns())
 
     def _on_human_gripper(self, msg) -> None:
-        with self._lock:
-            if (log := self.tracker.step_log) is not None:
-                log.on_human_gripper(msg.data)
+        self._to_step_log(StepLog.on_human_gripper, msg.data)
 
     def _on_filtered_gripper(self, msg) -> None:
-        with self._lock:
-            if (log := self.tracker.step_log) is not None:
-                log.on_filtered_gripper(msg.data)
+        self._to_step_log(StepLog.on_filtered_gripper, msg.data)
 
     def _on_filtered_twist(self, msg) -> None:
-        received = self._received_ns()
-        with self._lock:
-            if (log := self.tracker.step_log) is not None:
-                log.on_filtered_twist(_twist(msg), _stamp_ns(msg), received)
+        twist, stamp = _twist(msg), _stamp_ns(msg)
+        self._to_step_log(StepLog.on_filtered_twist, twist, stamp, self._received_ns())
 
     def _on_image(self, msg) -> None:
         if msg.encoding != "rgb8":
