@@ -105,6 +105,9 @@ def test_one_we_episode_of_the_model_operator_over_dds_ends_in_success(we_episod
     summary = json.loads((out / "summary.json").read_text())
     first = summary["episodes"][0]
     assert first["outcome"] == "success"
+    # a success ends with the object released in the bin: held during the episode, not at its end
+    assert first["task_status"]["grasped"] is True
+    assert first["task_status"]["lifted"] is True
     assert 0.0 < first["duration_s"] < 60.0
     assert 0.0 <= first["cosine_distance_eq7"] <= 2.0
     assert 0.0 < first["action_acceptance_eq8"] <= 1.0
