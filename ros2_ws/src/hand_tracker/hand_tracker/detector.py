@@ -35,18 +35,28 @@ class LandmarkDetector(Protocol):
 
 @dataclass(frozen=True)
 class DetectorConfig:
-    """MediaPipe Hands' settings. model_complexity: 0 (lite) or 1 (full) landmark model.
-    min_detection_confidence: palm detection threshold. min_tracking_confidence: landmark
-    tracking threshold; below it the palm detector runs again."""
+    """MediaPipe Hands' settings (docs/hand_tracker.md, "Frame rate", for the numbers).
+
+    model_complexity: 0 (lite) or 1 (full) palm and landmark models; the lite ones take about
+    0.55 of the full ones' time per frame, but on a still hand their angular velocity jitters
+    1.6 to 3 times as much. min_detection_confidence: palm detection threshold.
+    min_tracking_confidence: landmark tracking threshold; below it the palm detector runs again.
+    detection_width: a wider frame is scaled down to this width (pixels, aspect ratio kept)
+    before MediaPipe sees it; the landmarks are normalised, so nothing downstream changes. 0
+    never scales: with the full models scaling saves nothing measurable, with the lite ones a
+    1280x720 frame at 640 takes 0.7 of the CPU time.
+    """
 
     model_complexity: int = 1
     min_detection_confidence: float = 0.5
     min_tracking_confidence: float = 0.5
+    detection_width: int = 0
 
     RANGES: ClassVar[Mapping[str, Bounds]] = {
         "model_complexity": (0, 1),
         "min_detection_confidence": (0.0, 1.0),
         "min_tracking_confidence": (0.0, 1.0),
+        "detection_width": (0, 7680),
     }
 
     def __post_init__(self) -> None:
@@ -71,6 +81,10 @@ class MediaPipeHandDetector:
                 "MediaPipe is not importable; install mediapipe==0.10.21 (see "
                 f"requirements-mediapipe.txt): {err}"
             ) from err
+        import cv2
+
+        self._cv2 = cv2
+        self.config = config
         self._hands: Any = mp.solutions.hands.Hands(
             static_image_mode=static_image_mode,
             max_num_hands=1,
@@ -81,7 +95,7 @@ class MediaPipeHandDetector:
 
     def detect(self, frame_rgb: npt.NDArray[np.uint8]) -> HandLandmarks | None:
         """The most confident hand in `frame_rgb`, or None."""
-        result = self._hands.process(frame_rgb)
+        result = self._hands.process(self.scaled(frame_rgb))
         if not result.multi_hand_landmarks:
             return None
         points = np.array(
@@ -92,6 +106,14 @@ class MediaPipeHandDetector:
             category = result.multi_handedness[0].classification[0]
             label, score = str(category.label), float(category.score)
         return HandLandmarks(points=points, handedness=label, score=score)
+
+    def scaled(self, frame: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+        """`frame` as MediaPipe gets it: no wider than `config.detection_width` (area-averaged)."""
+        width = self.config.detection_width
+        if not width or frame.shape[1] <= width:
+            return frame
+        height = max(1, round(frame.shape[0] * width / frame.shape[1]))
+        return self._cv2.resize(frame, (width, height), interpolation=self._cv2.INTER_AREA)
 
     def close(self) -> None:
         """Release MediaPipe's graph."""

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any
+from typing import Any, get_type_hints
 
 from we_common.parameters import ParameterSpec, check_parameters
 
@@ -87,10 +87,14 @@ _FIELDS = (
            "millimetres)."),
     _Field(TrackerSessionConfig, "depth_max_age_s", "A depth image is used for a colour frame "
            "only if their stamps differ by at most this (s)."),
-    _Field(DetectorConfig, "model_complexity", "MediaPipe hand landmark model: 0 lite, 1 full."),
+    _Field(DetectorConfig, "model_complexity", "MediaPipe palm and landmark models: 1 full, "
+           "0 lite (about 0.55 of the time per frame, 1.6 to 3 times the angular jitter)."),
     _Field(DetectorConfig, "min_detection_confidence", "MediaPipe palm detection threshold."),
     _Field(DetectorConfig, "min_tracking_confidence", "MediaPipe tracking threshold (below it "
            "the palm detector runs again)."),
+    _Field(DetectorConfig, "detection_width", "A wider frame is scaled down to this width "
+           "(pixels, aspect ratio kept) before MediaPipe; 0 never scales (it pays with the lite "
+           "model on frames wider than 640)."),
     _Field(PalmModel, "horizontal_fov_deg", "Camera horizontal field of view (deg), for the "
            "focal length."),
     _Field(PalmModel, "palm_size_m", "The operator's palm size (m), mean of the three "
@@ -173,12 +177,6 @@ def settings_from_parameters(values: Mapping[str, Any]) -> HandTrackerSettings:
     def build(config: type) -> Any:
         return config(**{f.attribute: checked[f.name] for f in _FIELDS if f.config is config})
 
-    return HandTrackerSettings(
-        input=build(InputConfig),
-        session=build(TrackerSessionConfig),
-        detector=build(DetectorConfig),
-        palm=build(PalmModel),
-        smoothing=build(Smoothing),
-        mapping=build(TwistMapping),
-        clutch=build(Clutch),
-    )
+    # Each part of the settings is the config its annotation names, from the parameters of it.
+    parts = get_type_hints(HandTrackerSettings)
+    return HandTrackerSettings(**{part: build(config) for part, config in parts.items()})

@@ -14,6 +14,7 @@
     model_complexity: 1
     min_detection_confidence: 0.5
     min_tracking_confidence: 0.5
+    detection_width: 0
     # palm model
     horizontal_fov_deg: 60.0
     palm_size_m: 0.08
