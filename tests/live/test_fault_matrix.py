@@ -8,9 +8,10 @@ and end every process it started with status 0 at SIGINT (those it killed on pur
 with no traceback in any log. The same cases run in ``bench/bench_faults.py``, which prints what is
 measured here as JSON lines.
 
-The filter cases run ``we_filter_node`` alone, fed by this process (a few seconds each); the
-pipeline cases share one four-node pipeline, killing and restarting each node in turn; the
-camera case runs the hand tracker on the session's hand video, once.
+The filter cases run ``we_filter_node`` alone, fed by this process (a few seconds each; those on
+the wall clock one after the other on one filter process, see ``harness.fault_matrix.
+filter_rigs``); the pipeline cases share one four-node pipeline, killing and restarting each node
+in turn; the camera case runs the hand tracker on the session's hand video, once.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .harness.fault_matrix import (
     CASES,
     CaseResult,
     run_camera_case,
-    run_filter_case,
+    run_filter_cases,
     run_pipeline_cases,
 )
 from .live_support import NO_HAND
@@ -41,9 +42,17 @@ def check(result: CaseResult, record_property) -> None:
     assert result.failures() == [], result.failures()
 
 
+@pytest.fixture(scope="module")
+def filter_cases(tmp_path_factory) -> dict[str, CaseResult]:
+    results = run_filter_cases(FILTER_CASES, tmp_path_factory.mktemp("filter_cases"))
+    return {result.name: result for result in results}
+
+
 @pytest.mark.parametrize("spec", FILTER_CASES, ids=[spec.name for spec in FILTER_CASES])
-def test_the_filter_alone_gives_no_unsafe_output_under_the_fault(spec, tmp_path, record_property):
-    check(run_filter_case(spec, tmp_path), record_property)
+def test_the_filter_alone_gives_no_unsafe_output_under_the_fault(
+    spec, filter_cases, record_property
+):
+    check(filter_cases[spec.name], record_property)
 
 
 @pytest.fixture(scope="module")

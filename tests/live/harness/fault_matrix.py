@@ -18,10 +18,14 @@ Three groups of cases (:data:`CASES`):
   they move, exceed the speed limits, reverse suddenly, so the clamp and the output limiter
   work), directly or through a relay process (:mod:`.relay_node`). Each case runs
   :data:`STEADY_S` of normal flow, the fault, :data:`AFTER_S` of normal flow, then the inputs
-  stop and the dead-man must stop the arm. Faults: 30 % of the human or of the robot twists
-  lost; the planner delayed by 50-500 ms; a 1 kHz burst of human twists; one busy process per
-  core beside the filter (:mod:`.cpu_hog`); the filter on ``use_sim_time`` with the ``/clock``
-  this process publishes jumping back 2 s, or forward 5 s.
+  stop and the dead-man must stop the arm, and :data:`QUIET_S` of silence follows. Faults:
+  30 % of the human or of the robot twists lost; the planner delayed by 50-500 ms; a 1 kHz burst
+  of human twists; one busy process per core beside the filter (:mod:`.cpu_hog`); the filter on
+  ``use_sim_time`` with the ``/clock`` this process publishes jumping back 2 s, or forward 5 s.
+  The cases on the wall clock run one after the other on one filter process, with every relay
+  they need started once beside it (:func:`filter_rigs`): each case finds the filter at rest,
+  as a fresh one, and is judged on what was received in its own window; a clock-jump case has
+  a filter of its own.
 * **pipeline**: the four nodes as ``we_pipeline`` starts them (:mod:`we_bringup.runner`, the
   looping hand video); each node in turn is killed (SIGKILL), and restarted 1 s later. Each
   kill waits (:data:`MOVING_TIMEOUT_S`) for the filter to follow the operator (a human twist
@@ -32,10 +36,11 @@ Three groups of cases (:data:`CASES`):
   twist); the video ends.
 
 What each case reports (:class:`CaseResult`): the audit's counts of unsafe outputs by kind
-(:mod:`.safety_audit`, over the whole run of the case's filter process, counted within
-the case's window), the time to stop and the time to recover with their bounds, the messages
-seen, and problems. Every process the case started must end with status 0 at SIGINT (those it
-killed on purpose excepted) and no process log may hold a Python traceback.
+(:mod:`.safety_audit`; a filter case: over what the probe received in the case's window; a
+pipeline case: over the whole run, counted within the case's window), the time to stop and the
+time to recover with their bounds, the messages seen, and problems. Every process the case
+started must end with status 0 at SIGINT (those it killed on purpose excepted) and no process
+log may hold a Python traceback (a problem of every case that shared the process).
 
 **The probe.** This process's node (:class:`Probe`, :mod:`.fault_probe_node`) keeps
 every message as numbers read from its serialised bytes, with its receive time: a slow or paused
@@ -111,10 +116,15 @@ __all__ = [
     "STOP_MARGIN_S",
     "CaseResult",
     "CaseSpec",
+    "QUIET_S",
+    "case_relays",
+    "filter_rigs",
     "main",
     "operator_twist",
     "planner_twist",
     "run_cases",
+    "run_filter_case",
+    "run_filter_cases",
 ]
 
 NS = 1_000_000_000
@@ -125,6 +135,7 @@ BURST_HZ = 1000.0
 STEADY_S = 1.0  # normal flow before the fault
 AFTER_S = 1.0  # normal flow after it
 FAULT_S = 2.0
+QUIET_S = 0.4  # after the dead-man's stop of a filter case: the filter must stay silent
 STOP_MARGIN_S = 0.05  # scheduling of a loaded 2-core machine, beyond the audit's ramp slack
 # From a restart to the filter's first step with the new process: 3-4 s measured on 2 cores
 # (interpreter, imports, MediaPipe or PyBullet, DDS discovery); about 3x for a loaded machine.
@@ -323,21 +334,28 @@ class SimClock:
 
 
 class Feeder:
-    """The operator and the planner of a filter case, on a thread: human twists at ``rates
+    """The operator and the planner of the filter cases, on a thread: human twists at ``rates
     ["human"]`` and robot twists at ``rates["robot"]`` (Hz), each on its ``route``: ``direct``
-    (``human_twist``, ``robot_twist``), ``relay`` (``human_twist_raw``, ``robot_twist_raw``,
-    which a relay process forwards) or ``off``. Stamps come from ``clock`` (ns); the values
-    from the wall time since the start, so a clock jump does not change the motion."""
+    (``human_twist``, ``robot_twist``), a relay's (``relays``: ``(kind, route, topic)``, the
+    topic a relay process forwards to that kind's input) or ``off`` (the start). Stamps come
+    from ``clock`` (ns); the values from the wall time since the start, so a clock jump does not
+    change the motion."""
 
-    def __init__(self, probe: Probe, clock: Callable[[], int]) -> None:
+    def __init__(
+        self,
+        probe: Probe,
+        clock: Callable[[], int],
+        relays: Sequence[tuple[str, str, str]] = (),
+    ) -> None:
         from geometry_msgs.msg import TwistStamped
 
         node = probe.node
         self._publishers = {
-            (kind, route): node.publisher(TwistStamped, f"{kind}_twist{suffix}")
+            (kind, "direct"): node.publisher(TwistStamped, f"{kind}_twist")
             for kind in ("human", "robot")
-            for route, suffix in (("direct", ""), ("relay", "_raw"))
         }
+        for kind, route, topic in relays:
+            self._publishers[(kind, route)] = node.publisher(TwistStamped, topic)
         self._clock = clock
         self._values = {"human": operator_twist, "robot": planner_twist}
         self.routes = {"human": "off", "robot": "off"}
@@ -435,8 +453,11 @@ def filter_command(*, use_sim_time: bool = False) -> ProcessCommand:
     return node_command(PIPELINE.node("we_filter"), arguments, namespace=NAMESPACE)
 
 
-def relay_command(label: str, kind: str, settings: LinkSettings, msgtype: str) -> ProcessCommand:
-    """The relay node (:mod:`.relay_node`) from ``<kind>_twist_raw`` to ``<kind>_twist``."""
+def relay_command(
+    label: str, kind: str, settings: LinkSettings, msgtype: str, source: str | None = None
+) -> ProcessCommand:
+    """The relay node (:mod:`.relay_node`) from ``source`` (default ``<kind>_twist_raw``) to
+    ``<kind>_twist``."""
     parameters = {
         "message_type": msgtype,
         "drop_fraction": float(settings.drop_fraction),
@@ -445,7 +466,7 @@ def relay_command(label: str, kind: str, settings: LinkSettings, msgtype: str) -
     }
     argv = [*module_argv("relay_node"), "--ros-args"]
     argv += ["-r", f"__ns:={NAMESPACE}", "-r", f"__node:={label}"]
-    argv += ["-r", f"in:={kind}_twist_raw", "-r", f"out:={kind}_twist"]
+    argv += ["-r", f"in:={source or f'{kind}_twist_raw'}", "-r", f"out:={kind}_twist"]
     for name, value in parameters.items():
         argv += ["-p", f"{name}:={value}"]
     return ProcessCommand(label, "harness", "relay_node", tuple(argv), (), parameters)
@@ -616,10 +637,12 @@ def _audited(
     work: Path,
     *,
     input_restarts: Mapping[str, Sequence[int]] | None = None,
+    window: tuple[int, int] | None = None,
     **options: Any,
 ) -> tuple[AuditReport, list[Sample], list[Sample]]:
     """The audit of what ``probe`` saw (``options`` go to :func:`audit`), its streams written
-    to ``work/streams.json``; also the outputs and human inputs.
+    to ``work/streams.json``; also the outputs and human inputs. ``window``: only what was
+    received from its first to its last time (wall ns, both included).
 
     The probe cannot see an input before it has discovered its publisher: from the start, and
     from each (re)start of that publisher (``input_restarts``: ``human`` or ``robot`` to
@@ -634,6 +657,11 @@ def _audited(
         streams["filtered_gripper"] = [
             sample for _, sample in probe.node.received("filtered_gripper")
         ]
+    if window is not None:
+        streams = {
+            name: [s for s in samples if window[0] <= s.receipt_ns <= window[1]]
+            for name, samples in streams.items()
+        }
     dump_streams(work / "streams.json", streams)
     unseen: dict[str, list[tuple[int, int]]] = {}
     for kind in ("human", "robot"):
@@ -656,21 +684,39 @@ def _audited(
 # ---------------------------------------------------------------------- filter cases
 
 
-class FilterRig:
-    """``we_filter_node`` (and the case's relays) as processes, this process's probe, feeder and
-    (for sim time) clock: everything a filter case needs, stopped by :meth:`close`."""
+def case_relays(specs: Sequence[CaseSpec]) -> list[tuple[str, str, str, LinkSettings]]:
+    """``(kind, route, source topic, settings)`` of each relay the filter cases ``specs`` need:
+    each with a source topic of its own, which the feeder's route of that name (the case's)
+    publishes to, so a relay whose case is not running forwards nothing."""
+    return [
+        (kind, spec.name, f"{kind}_twist_raw_{spec.name}", settings)
+        for spec in specs
+        for kind, settings in spec.relays.items()
+    ]
 
-    def __init__(self, spec: CaseSpec, work: Path) -> None:
+
+class FilterRig:
+    """``we_filter_node``, the relays of its cases and the CPU hog as processes, this process's
+    probe, feeder and (for sim time) clock: what the filter cases ``specs`` need. They run one
+    after the other on it (:func:`run_filter_cases`); :attr:`spec` is the one running.
+    :meth:`close` stops everything."""
+
+    def __init__(
+        self, specs: Sequence[CaseSpec], work: Path, *, use_sim_time: bool = False
+    ) -> None:
         from geometry_msgs.msg import TwistStamped
         from std_msgs.msg import Float64MultiArray
 
-        self.spec = spec
-        self.filter = filter_command(use_sim_time=spec.use_sim_time)
+        self.spec = specs[0]
+        self.filter = filter_command(use_sim_time=use_sim_time)
         self.limits = filter_limits(self.filter)
         commands = [self.filter]
+        self.relays = case_relays(specs)
         commands += [
-            relay_command(f"relay_{kind}", kind, settings, "geometry_msgs/msg/TwistStamped")
-            for kind, settings in spec.relays.items()
+            relay_command(
+                f"relay_{kind}_{route}", kind, settings, "geometry_msgs/msg/TwistStamped", topic
+            )
+            for kind, route, topic, settings in self.relays
         ]
         self.hog_s = FAULT_S
         commands.append(hog_command(self.hog_s))
@@ -683,9 +729,12 @@ class FilterRig:
                 "filter_debug": Float64MultiArray,
             }
         )
-        self.clock = SimClock(self.probe) if spec.use_sim_time else None
-        self.feeder = Feeder(self.probe, self.clock.now_ns if self.clock else time.time_ns)
-        self.killed: list[str] = []
+        self.clock = SimClock(self.probe) if use_sim_time else None
+        self.feeder = Feeder(
+            self.probe,
+            self.clock.now_ns if self.clock else time.time_ns,
+            [(kind, route, topic) for kind, route, topic, _ in self.relays],
+        )
 
     def now(self) -> tuple[int, int]:
         """(wall ns, the nodes' clock ns) now."""
@@ -693,6 +742,8 @@ class FilterRig:
         return wall, (self.clock.now_ns() if self.clock else wall)
 
     def start(self) -> None:
+        """Start the processes (the hog excepted), wait until they are matched, then the feeder
+        (its routes ``off``)."""
         self.group.start([c for c in self.group.commands if c != "cpu_hog"])
         node = self.probe.node
         ns = NAMESPACE
@@ -710,12 +761,15 @@ class FilterRig:
                 lambda: node.count_publishers(f"{ns}/filtered_twist") >= 1,
             ),
         ]
-        for kind in self.spec.relays:
+        for kind, _, topic, _ in self.relays:
+            publishers = 1 + sum(1 for k, *_ in self.relays if k == kind)  # the feeder, the relays
             wanted.append(
                 (
-                    f"the {kind} relay",
-                    lambda kind=kind: node.count_subscribers(f"{ns}/{kind}_twist_raw") >= 1
-                    and node.count_publishers(f"{ns}/{kind}_twist") >= 2,
+                    f"the {kind} relay from {topic}",
+                    lambda kind=kind, topic=topic, publishers=publishers: (
+                        node.count_subscribers(f"{ns}/{topic}") >= 1
+                        and node.count_publishers(f"{ns}/{kind}_twist") >= publishers
+                    ),
                 )
             )
         for what, ready in wanted:
@@ -725,7 +779,6 @@ class FilterRig:
                     f"{self.group.exited()}; logs in {self.group.log_dir})"
                 )
         time.sleep(0.5)  # discovery done both ways
-        self.feeder.set(human="direct", robot="direct")
         self.feeder.start()
 
     def close(self) -> list[ExitReport]:
@@ -742,7 +795,7 @@ class FilterRig:
 def _route_fault(kind: str) -> Callable[[FilterRig], FaultWindow]:
     def fault(rig: FilterRig) -> FaultWindow:
         onset = rig.now()
-        rig.feeder.set(**{kind: "relay"})
+        rig.feeder.set(**{kind: rig.spec.name})  # through the case's relay
         time.sleep(FAULT_S)
         end = rig.now()
         rig.feeder.set(**{kind: "direct"})
@@ -784,27 +837,81 @@ def _clock_jump(seconds: float) -> Callable[[FilterRig], FaultWindow]:
     return fault
 
 
+@dataclass(frozen=True)
+class _CaseRun:
+    """One filter case as it ran on its rig: its window of receive times (wall ns; the cases of a
+    rig follow each other without a gap), the fault's window, the twists the feeder sent."""
+
+    spec: CaseSpec
+    begin_ns: int
+    end_ns: int
+    window: FaultWindow
+    sent: dict[str, int]
+    seconds: float
+
+
+def filter_rigs(specs: Sequence[CaseSpec]) -> list[list[CaseSpec]]:
+    """The filter cases grouped by the rig they run on, in order: every case on the wall clock
+    on one rig, which saves a start of the processes per case (each case ends with the inputs
+    stopped, the dead-man's stop and :data:`QUIET_S` of silence, so the next one finds the
+    filter at rest, as a fresh one; its audit sees its own window only); each case on the
+    simulated clock on a rig of its own (its clock jump moves the timeline of whatever follows)."""
+    wall = [spec for spec in specs if not spec.use_sim_time]
+    return ([wall] if wall else []) + [[spec] for spec in specs if spec.use_sim_time]
+
+
+def run_filter_cases(specs: Sequence[CaseSpec], work: Path) -> list[CaseResult]:
+    """Run the filter cases ``specs`` (module docstring) on their rigs (:func:`filter_rigs`); one
+    result per case, in the order of ``specs``. Each case writes its streams to
+    ``work/<case>/streams.json``; each rig's process logs are in ``work/rig_<n>/logs``."""
+    results: dict[str, CaseResult] = {}
+    for n, rig_specs in enumerate(filter_rigs(specs), 1):
+        for result in _run_rig(rig_specs, work, work / f"rig_{n}"):
+            results[result.name] = result
+    return [results[spec.name] for spec in specs]
+
+
 def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
     """Run one filter case (module docstring) in ``work``; its result."""
-    started = time.monotonic()
-    rig = FilterRig(spec, work)
-    problems: list[str] = []
-    window: FaultWindow | None = None
+    return run_filter_cases([spec], work)[0]
+
+
+def _run_rig(specs: Sequence[CaseSpec], work: Path, rig_dir: Path) -> list[CaseResult]:
+    rig = FilterRig(specs, rig_dir, use_sim_time=specs[0].use_sim_time)
+    runs: list[_CaseRun] = []
     try:
         rig.start()
-        begin = time.time_ns()
-        time.sleep(STEADY_S)
-        assert spec.fault is not None
-        window = spec.fault(rig)
-        time.sleep(AFTER_S)
-        rig.feeder.set(human="off", robot="off")
-        time.sleep(rig.limits.human_timeout_s + rig.limits.stop_ramp_s + 0.4)
         end = time.time_ns()
+        for spec in specs:
+            started, begin, sent = time.monotonic(), end, dict(rig.feeder.sent)
+            rig.spec = spec
+            rig.feeder.set(human="direct", robot="direct")
+            time.sleep(STEADY_S)
+            assert spec.fault is not None
+            window = spec.fault(rig)
+            time.sleep(AFTER_S)
+            rig.feeder.set(human="off", robot="off")
+            time.sleep(rig.limits.human_timeout_s + rig.limits.stop_ramp_s + QUIET_S)
+            end = time.time_ns()
+            sent = {kind: rig.feeder.sent[kind] - sent[kind] for kind in sent}
+            runs.append(_CaseRun(spec, begin, end, window, sent, time.monotonic() - started))
     finally:
         reports = rig.close()
-    problems += exit_problems(reports, rig.group)
-    problems += traceback_problems(rig.group)
-    report, outputs, _ = _audited(rig.probe, rig.limits, work, end_ns=end)
+    problems = exit_problems(reports, rig.group) + traceback_problems(rig.group)
+    return [_filter_result(rig, run, problems, work / run.spec.name) for run in runs]
+
+
+def _filter_result(
+    rig: FilterRig, run: _CaseRun, rig_problems: list[str], work: Path
+) -> CaseResult:
+    """The verdict on one case of a rig, from what the probe received in the case's window."""
+    spec, window, begin, end = run.spec, run.window, run.begin_ns, run.end_ns
+    problems = list(rig_problems)
+
+    def twist_steps(since_ns: int) -> list[int]:
+        return [t for t in rig.probe.twist_steps(since_ns) if t <= end]
+
+    report, outputs, _ = _audited(rig.probe, rig.limits, work, window=(begin, end), end_ns=end)
     counts, violations = _window_counts(report, begin, end + 1)
     stop_s = bound_s = None
     if spec.stop is not None:
@@ -812,7 +919,7 @@ def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
         if spec.stop == "jump":
             # After a jump, fresh inputs on the new timeline resume filtering, maybe before the
             # ramp reaches zero: only a zero that comes before that counts as the stop.
-            resumed = rig.probe.twist_steps(window.onset_ns)
+            resumed = twist_steps(window.onset_ns)
             considered = [o for o in outputs if not resumed or o.receipt_ns < resumed[0]]
         stop_s = time_to_stop(considered, window.onset_ns, window.onset_stamp_ns)
         bound_s = stop_bound_s(rig.limits, spec.stop)
@@ -820,7 +927,7 @@ def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
             problems.append("no zero output after the onset: the arm was not stopped")
     recover_s = recover_bound = None
     if spec.recovers:
-        steps = rig.probe.twist_steps(window.end_ns)
+        steps = twist_steps(window.end_ns)
         recover_s = (steps[0] - window.end_ns) / NS if steps else None
         recover_bound = RESUME_BOUND_S
     during = [o for o in outputs if window.onset_ns <= o.receipt_ns < window.end_ns]
@@ -838,13 +945,13 @@ def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
         "outputs_during_fault": len(during),
         "zero_outputs_during_fault": sum(1 for o in during if o.is_zero),
         "filter_steps_during_fault": len(
-            [t for t in rig.probe.twist_steps(window.onset_ns) if t < window.end_ns]
+            [t for t in twist_steps(window.onset_ns) if t < window.end_ns]
         ),
         "peak_rate_use": _rounded(report.peak_rate_use),
         "peak_arm_jerk_use": _rounded(report.peak_arm_jerk_use),
         "clock_jumps_back": report.clock_jumps_back,
         "nonzero_past_deadline": report.nonzero_past_deadline,
-        "sent": dict(rig.feeder.sent),
+        "sent": run.sent,
     }
     return CaseResult(
         name=spec.name,
@@ -854,12 +961,21 @@ def run_filter_case(spec: CaseSpec, work: Path) -> CaseResult:
         stop_bound_s=bound_s if spec.stop != "jump" or stop_s is not None else None,
         time_to_recover_s=recover_s,
         recover_bound_s=recover_bound,
-        messages=rig.probe.node.counts(),
+        messages=_messages_between(rig.probe, begin, end),
         problems=problems,
         details=details,
         violations=violations,
-        seconds=time.monotonic() - started,
+        seconds=run.seconds,
     )
+
+
+def _messages_between(probe: Probe, begin_ns: int, end_ns: int) -> dict[str, int]:
+    """Per topic, the messages ``probe`` received from ``begin_ns`` to ``end_ns`` (wall ns)."""
+    node = probe.node
+    return {
+        topic: len(node.received(topic, begin_ns)) - len(node.received(topic, end_ns + 1))
+        for topic in node.counts()
+    }
 
 
 # ---------------------------------------------------------------------- pipeline cases
@@ -1216,10 +1332,12 @@ def run_cases(
     if kills:
         for result in run_pipeline_cases(kills, work / "pipeline", video):
             done(result)
+    filter_specs = [s for s in specs if s.group == "filter"]
+    if filter_specs:
+        for result in run_filter_cases(filter_specs, work / "filter"):
+            done(result)
     for spec in specs:
-        if spec.group == "filter":
-            done(run_filter_case(spec, work / spec.name))
-        elif spec.group == "camera":
+        if spec.group == "camera":
             done(run_camera_case(work / spec.name, video))
     return results
 

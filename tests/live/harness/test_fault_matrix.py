@@ -106,3 +106,24 @@ def test_without_the_hand_photographs_the_cases_needing_a_hand_are_reported_skip
     ]
     assert all("no hand photographs" in line["skipped"] for line in lines[:2])
     assert (lines[2]["cases"], lines[2]["failed"]) == (0, [])
+
+
+def test_the_wall_clock_filter_cases_share_one_rig_and_each_clock_jump_has_its_own():
+    filter_cases = [spec for spec in CASES if spec.group == "filter"]
+    rigs = fault_matrix.filter_rigs(filter_cases)
+    wall = [spec for spec in filter_cases if not spec.use_sim_time]
+    jumps = [spec for spec in filter_cases if spec.use_sim_time]
+    assert jumps, "no clock-jump case"
+    assert rigs == [wall, *([spec] for spec in jumps)]
+    assert sorted(spec.name for rig in rigs for spec in rig) == sorted(s.name for s in filter_cases)
+
+
+def test_each_relayed_case_has_a_relay_of_its_own_on_a_source_topic_of_its_own():
+    filter_cases = [spec for spec in CASES if spec.group == "filter"]
+    relays = fault_matrix.case_relays(filter_cases)
+    relayed = [(kind, spec.name) for spec in filter_cases for kind in spec.relays]
+    assert len(relayed) >= 2
+    assert [(kind, route) for kind, route, _, _ in relays] == relayed
+    topics = [topic for _, _, topic, _ in relays]
+    assert len(set(topics)) == len(topics), topics
+    assert not {"human_twist", "robot_twist"} & set(topics)
