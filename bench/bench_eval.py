@@ -15,7 +15,7 @@ that of the full run (failed episodes, which run to the time limit, included). T
 shared: numbers vary with its load, which is printed alongside. A missed goal is reported with
 ``"pass": false``; the exit status is 0 unless an episode fails to run.
 
-``--quick`` (seconds, for the test): one episode of each of :data:`QUICK_MODES` with a 10 s time
+``--quick`` (seconds, for the test): one episode of each of :data:`QUICK_MODES` with a 5 s time
 limit; its lines say ``"quick": true`` and its projection is not judged (``"pass": null``).
 """
 
@@ -33,7 +33,7 @@ from we_evaluation.experiment import ExperimentConfig, run_experiment
 SAMPLE = 3  # episodes per mode in the throughput sample (one per operator profile)
 GOAL_S = 600.0  # seven modes at 30 episodes within 10 minutes on this 2-core machine
 QUICK_MODES = ("we", "passthrough")
-QUICK_SETTINGS = EpisodeSettings(time_limit=10.0)
+QUICK_SETTINGS = EpisodeSettings(time_limit=5.0)
 
 
 def _run(
