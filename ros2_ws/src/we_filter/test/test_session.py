@@ -142,6 +142,30 @@ def test_debug_layout_labels_rows_and_dofs_row_major():
     np.testing.assert_array_equal(data[3], out.debug.accepted.astype(float))
 
 
+def test_debug_wanted_false_leaves_out_the_debug_record_and_changes_nothing_else():
+    rng = np.random.default_rng(7)
+    config = {"max_linear_accel": A_LIN, "max_angular_accel": A_ANG}  # the limiter acts too
+    with_debug, without = primed(**config), primed(**config)
+    without.debug_wanted = False
+    huge = np.full(6, 1.7e308)  # a saturated step still counts without its record
+    for k in range(30):
+        t = T0 + (k + 1) * 17 * MS
+        u_h, u_r = (huge if k == 20 else rng.normal(0, 0.2, 6)), rng.normal(0, 0.2, 6)
+        outs = []
+        for s in (with_debug, without):
+            s.on_robot_twist(tw(t, u_r), t)
+            outs.append(s.on_human_twist(tw(t, u_h), t))
+        a, b = outs
+        assert a.debug is not None
+        assert b.debug is None
+        np.testing.assert_array_equal(a.twist.twist, b.twist.twist)
+        assert a.events == b.events
+    assert with_debug.debug_wanted
+    assert not without.debug_wanted
+    assert with_debug.counters == without.counters
+    assert without.counters["debug_saturated"] > 0
+
+
 # ---------------------------------------------------------------- robot input rules
 
 

@@ -20,6 +20,7 @@ in :mod:`we_filter.stops`; its output state machine is :mod:`we_filter.output_st
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Any
 
@@ -84,6 +85,14 @@ class _Twist(Part):
     def clamp(self, vec: FloatArray, config: FilterSessionConfig) -> tuple[FloatArray, bool]:
         """``‖v‖ <= max_linear`` (m/s) and ``‖ω‖ <= max_angular`` (rad/s), each scaled down
         with its direction kept."""
+        values = vec.tolist()
+        # Within both limits (the common case; NaN or inf fail the test): clamp_norm would
+        # return both parts unchanged, its norm is this math.hypot.
+        if (
+            math.hypot(*values[:3]) <= config.max_linear
+            and math.hypot(*values[3:]) <= config.max_angular
+        ):
+            return np.array(values), False
         lin, ang = vec[:3], vec[3:]
         lin_c, ang_c = clamp_norm(lin, config.max_linear), clamp_norm(ang, config.max_angular)
         return np.concatenate((lin_c, ang_c)), lin_c is not lin or ang_c is not ang
@@ -219,7 +228,10 @@ class Channel:
             return LimitedCommand(target, False)
         step = self.limiter.propose(target[self._limited], now_ns)
         command = target.copy()
-        command[self._limited] = TWIST.clamp(step.command, config)[0]
+        # Not limited, the step is the target (clamped already): the clamp would keep it.
+        command[self._limited] = (
+            TWIST.clamp(step.command, config)[0] if step.limited else step.command
+        )
         return LimitedCommand(command, step.limited, step.accel)
 
     def record(self, command: FloatArray, now_ns: int) -> None:

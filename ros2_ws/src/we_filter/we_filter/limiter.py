@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -82,6 +83,42 @@ well within a human's reaction time (about 0.2 s) after it begins."""
 # Nudging a result back inside its bound takes one or two steps of one unit in the last place; a
 # fixed ceiling keeps every call bounded (falling back to the always-admissible answer).
 _MAX_NUDGES = 64
+_SMALLEST_NORMAL = float(np.finfo(np.float64).tiny)
+
+
+_TARGET: list[float] = []  # _limit_change_floats' answer "the target itself"
+
+
+def _limit_change_floats(
+    previous: list[float], target: list[float], max_change: float
+) -> list[float] | None:
+    """:func:`limit_change` in Python floats for the ordinary case (a finite difference, a
+    positive bound, no underflow of the scale factor): the same IEEE operations in the same order
+    as its numpy path and :func:`~we_common.geometry.clamp_norm`'s (``math.hypot`` norms,
+    ``math.nextafter`` nudges), so the same result; :data:`_TARGET` for the target itself, None
+    where the numpy path must decide."""
+    delta = [t - p for t, p in zip(target, previous, strict=True)]
+    norm = math.hypot(*delta)
+    if norm <= max_change:
+        return _TARGET
+    if not (math.isfinite(norm) and max_change > 0.0):
+        return None
+    factor = max_change / norm
+    if factor < _SMALLEST_NORMAL:
+        return None
+    step = [d * factor for d in delta]
+    for _ in range(_MAX_NUDGES):  # clamp_norm's nudge inside the bound
+        if math.hypot(*step) <= max_change:
+            break
+        step = [math.nextafter(d, 0.0) for d in step]
+    else:
+        step = [0.0] * len(step)
+    command = [p + d for p, d in zip(previous, step, strict=True)]
+    for _ in range(_MAX_NUDGES):
+        if math.hypot(*[c - p for c, p in zip(command, previous, strict=True)]) <= max_change:
+            return command
+        command = [math.nextafter(c, p) for c, p in zip(command, previous, strict=True)]
+    return list(previous)
 
 
 def limit_change(previous: npt.ArrayLike, target: npt.ArrayLike, max_change: float) -> FloatArray:
@@ -94,6 +131,10 @@ def limit_change(previous: npt.ArrayLike, target: npt.ArrayLike, max_change: flo
     """
     p = np.asarray(previous, dtype=np.float64)
     t = np.asarray(target, dtype=np.float64)
+    if p.shape == t.shape and p.ndim == 1:
+        fast = _limit_change_floats(p.tolist(), t.tolist(), max_change)
+        if fast is not None:
+            return t.copy() if fast is _TARGET else np.array(fast)
     with np.errstate(over="ignore", invalid="ignore"):
         delta = t - p
     try:
@@ -163,14 +204,17 @@ class RateLimits:
         parts of :func:`stop_time_part_s` (``‖v‖ / a`` without a jerk limit); a part without a
         limit stops at once (0 s). ``accel`` (default zero) is the acceleration (m/s², rad/s²)
         the twist was reached with: under a jerk limit it must first be taken back."""
-        vec = np.asarray(twist, dtype=np.float64).reshape(6)
-        acc = np.zeros(6) if accel is None else np.asarray(accel, dtype=np.float64).reshape(6)
+        # In Python floats: math.hypot of each part is vector_norm's norm.
+        vec = np.asarray(twist, dtype=np.float64).reshape(6).tolist()
+        acc = None if accel is None else np.asarray(accel, dtype=np.float64).reshape(6).tolist()
         times = [0.0]
-        for part, limit, jerk in self.parts():
+        for lo, limit, jerk in (
+            (0, self.linear, self.linear_jerk),
+            (3, self.angular, self.angular_jerk),
+        ):
             if limit > 0.0:
-                times.append(
-                    stop_time_part_s(vector_norm(vec[part]), limit, jerk, vector_norm(acc[part]))
-                )
+                alpha = 0.0 if acc is None else math.hypot(*acc[lo : lo + 3])
+                times.append(stop_time_part_s(math.hypot(*vec[lo : lo + 3]), limit, jerk, alpha))
         return max(times)
 
     def stop_time_ns(self, twist: npt.ArrayLike, accel: npt.ArrayLike | None = None) -> int:
@@ -276,6 +320,8 @@ class TwistRateLimiter:
         self._command: FloatArray = np.zeros(6)
         self._accel: FloatArray = np.zeros(6)
         self._time_ns: int | None = None
+        self._accel_memo: tuple[Any, ...] | None = None
+        self._stop_memo: tuple[Any, ...] | None = None
 
     @property
     def command(self) -> FloatArray:
@@ -336,16 +382,31 @@ class TwistRateLimiter:
         :meth:`step_s`, each part clamped to its acceleration limit (a velocity clamp or a
         deadline's zero may step further); unchanged for a step of no time (a clock that went
         back)."""
+        sent = tuple(np.asarray(command, dtype=np.float64).reshape(6).tolist())
+        # propose() and then record() of the command proposed ask twice: one answer, kept until
+        # the reference (the last command, replaced by every record) or the limits change.
+        memo = self._accel_memo
+        if (
+            memo is not None
+            and memo[0] is self._command
+            and memo[1] is self.limits
+            and memo[2] == now_ns
+            and memo[3] == sent
+        ):
+            return memo[4].copy()
         dt = self.step_s(now_ns)
         if dt <= 0.0:
             return self._accel.copy()
-        with np.errstate(over="ignore", invalid="ignore"):
-            accel = (np.asarray(command, dtype=np.float64).reshape(6) - self._command) / dt
-        accel = np.where(np.isfinite(accel), accel, 0.0)
+        # In Python floats (the same IEEE operations as numpy's, no warning to silence): a
+        # non-finite component (an overflow) counts 0, a part within its limit is kept.
+        values = [(c - p) / dt for c, p in zip(sent, self._command.tolist(), strict=True)]
+        values = [a if math.isfinite(a) else 0.0 for a in values]
+        accel = np.array(values)
         for part, limit, _ in self.limits.parts():
-            if limit > 0.0:
+            if limit > 0.0 and not math.hypot(*values[part]) <= limit:
                 accel[part] = clamp_norm(accel[part], limit)
-        return accel
+        self._accel_memo = (self._command, self.limits, now_ns, sent, accel)
+        return accel.copy()
 
     def step(self, target: npt.ArrayLike, now_ns: int) -> LimitedCommand:
         """The command to send at ``now_ns`` for ``target`` (a finite ``(6,)`` twist), remembered
@@ -369,5 +430,18 @@ class TwistRateLimiter:
         reached with ``accel`` (default: the last command sent and its acceleration; a
         ``command`` without ``accel``: from zero acceleration)."""
         if command is None:
-            return self.limits.stop_time_ns(self._command, self._accel)
-        return self.limits.stop_time_ns(command, accel)
+            command, accel = self._command, self._accel
+        # The step's early-stop test and the next deadline ask for the same stop: one answer.
+        key = (
+            self.limits,
+            tuple(np.asarray(command, dtype=np.float64).reshape(6).tolist()),
+            None
+            if accel is None
+            else tuple(np.asarray(accel, dtype=np.float64).reshape(6).tolist()),
+        )
+        memo = self._stop_memo
+        if memo is not None and memo[0] is key[0] and memo[1:3] == key[1:]:
+            return memo[3]
+        stop_ns = self.limits.stop_time_ns(command, accel)
+        self._stop_memo = (*key, stop_ns)
+        return stop_ns

@@ -32,7 +32,11 @@ def set_previous_command(filt: Any, command: npt.ArrayLike) -> None:
     if not isinstance(filt, _StatefulFilter):
         return
     c = np.array(command, dtype=np.float64) + 0.0  # -0.0 -> +0.0, as the filters store inputs
-    if np.array_equal(c, np.asarray(filt._c0, dtype=np.float64)):
+    c0 = filt._c0
+    if isinstance(c0, tuple):  # the per-DOF float form (core.WEFilter): compared as floats
+        if len(c0) == c.size and all(a == b for a, b in zip(c.tolist(), c0, strict=False)):
+            return
+    elif np.array_equal(c, np.asarray(c0, dtype=np.float64)):
         return
     h0 = np.broadcast_to(np.asarray(filt._h0, dtype=np.float64), c.shape)
     r0 = np.broadcast_to(np.asarray(filt._r0, dtype=np.float64), c.shape)

@@ -196,6 +196,16 @@ class FilterSession:
         return _sum_stats(self._retired_solver, *current)
 
     @property
+    def debug_wanted(self) -> bool:
+        """Whether a filter step's output carries its :class:`FilterDebug` (default true; false
+        changes nothing else: the node sets it while nobody reads its debug topics)."""
+        return self._ctx.debug
+
+    @debug_wanted.setter
+    def debug_wanted(self, wanted: bool) -> None:
+        self._ctx.debug = bool(wanted)
+
+    @property
     def frame_id(self) -> str:
         """The expected twist frame: the parameter, else the first frame seen ('' if none yet)."""
         return self._admission.frame_id
@@ -284,13 +294,9 @@ class FilterSession:
         return self._input(channel, "robot", value, None, msg.stamp_ns, now_ns)
 
     def on_action(
-        self,
-        human: StampedAction,
-        robot: StampedAction,
-        now_ns: int,
-        *,
+        self, human: StampedAction, robot: StampedAction, now_ns: int, *,
         grad: FloatArray | None = None,
-    ) -> SessionOutput:
+    ) -> SessionOutput:  # fmt: skip
         """A human and a robot action ``[vx, vy, vz, wx, wy, wz, g]`` both arriving at ``now_ns``:
         the robot input, then the human step, of every channel.
 
@@ -302,10 +308,8 @@ class FilterSession:
         ``grad`` (``(7,)``) is the task-cost gradient for mode ``mig`` (split per channel).
         Returns one output (:func:`we_filter.output.merge`): the last twist and gripper command,
         the events of every input, and a 7-DOF ``debug`` when both channels made a filter step.
-
-        Raises:
-            WEFilterError: ``human`` or ``robot`` is not a
-                :class:`~we_filter.stamped.StampedAction`, or ``grad`` is not 7 numbers.
+        Raises :class:`WEFilterError` when ``human`` or ``robot`` is not a
+        :class:`~we_filter.stamped.StampedAction`, or ``grad`` is not 7 numbers.
         """
         grad = _checked_action_inputs(human, robot, grad)
         if self._whole_action:
@@ -325,12 +329,7 @@ class FilterSession:
 
     def handle(self, name: str, msg: StampedTwist | StampedScalar, now_ns: int) -> SessionOutput:
         """Dispatch by input name (one of :data:`INPUTS`), e.g. for a recorded bag."""
-        method = {
-            "human_twist": self.on_human_twist,
-            "robot_twist": self.on_robot_twist,
-            "human_gripper": self.on_human_gripper,
-            "robot_gripper": self.on_robot_gripper,
-        }.get(name)
+        method = getattr(self, f"on_{name}") if name in INPUTS else None  # on_human_twist, ...
         if method is None:
             raise WEFilterError(f"unknown session input {name!r} (known: {', '.join(INPUTS)})")
         return method(msg, now_ns)  # type: ignore[operator]

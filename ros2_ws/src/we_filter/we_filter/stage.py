@@ -59,6 +59,8 @@ class Context:
     counters: dict[str, int] = field(default_factory=lambda: dict.fromkeys(COUNTERS, 0))
     throttle: Throttle = field(default_factory=Throttle)
     action_window: ActionWindow | None = None
+    # Whether a step's FilterDebug record is built (the node: only while somebody reads it).
+    debug: bool = True
     timeouts: Timeouts = field(init=False)
     gap_ns: int = field(init=False)
 
@@ -360,9 +362,10 @@ def resume(ch: Channel, ctx: Context, now_ns: int) -> SessionOutput:
 def _debug(
     ch: Channel, ctx: Context, res: Any, u_h: FloatArray, out_stamp: int,
     accepted: npt.NDArray[np.bool_], now_ns: int,
-) -> tuple[FilterDebug, tuple[LogEvent, ...]]:  # fmt: skip
+) -> tuple[FilterDebug | None, tuple[LogEvent, ...]]:  # fmt: skip
     """The step's internals e_R, e_c (Eq. 2) and W_c (Eq. 3), saturated to finite values
-    (``debug_saturated``, with a throttled warning)."""
+    (``debug_saturated``, with a throttled warning, counted whether or not the record is built:
+    None while ``ctx.debug`` is false)."""
     internals = [np.asarray(x, dtype=np.float64) for x in (res.e_r, res.e_c, res.effort)]
     events: tuple[LogEvent, ...] = ()
     if not all(np.isfinite(x).all() for x in internals):
@@ -376,6 +379,8 @@ def _debug(
             f"range (inputs up to {float(np.max(np.abs(u_h))):.3g}, tolerance "
             f"{ctx.config.tolerance}); published as +-{_FLOAT_MAX:.6g}, undetermined ones as 0",
         )  # fmt: skip
+    if not ctx.debug:
+        return None, events
     debug = FilterDebug(
         out_stamp, ch.name, ch.labels, *internals, accepted=accepted, u_h=u_h, u_r=ch.robot,
         u_con=np.asarray(res.u_con, dtype=np.float64),

@@ -160,6 +160,7 @@ class WEFilterNode(Node):
         # Started by _schedule at the session's next deadline only: ticks with nothing due
         # cost a wait-set rebuild each (idle CPU 11.8 % at a fixed 100 Hz, H3's profile).
         self._watchdog = self.create_timer(WATCHDOG_PERIOD_S, self._on_watchdog, autostart=False)
+        self._armed_ns: int | None = None  # the deadline the watchdog is armed for
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -242,12 +243,14 @@ class WEFilterNode(Node):
                 f"internal error, publishing zero: {err!r}", throttle_duration_sec=1.0
             )
             self._publish_zero(now)
-        self._schedule()
+        self._schedule(now)
 
-    def _schedule(self) -> None:
+    def _schedule(self, now_ns: int | None = None) -> None:
         """Start the watchdog timer for the session's next deadline (a repeat after
         ``max_output_gap_s``, a ramp step, a final zero, the dead-man), or stop it while every
-        channel is silent; called after everything that may change the deadline."""
+        channel is silent; called after everything that may change the deadline. ``now_ns``:
+        the clock read by the caller's callback (it ran for microseconds), else read here."""
+        now = self._now_ns() if now_ns is None else now_ns
         try:
             due = self._session.deadline_ns()
         except Exception as err:  # keep ticking as a fixed watchdog rather than go silent
@@ -255,20 +258,30 @@ class WEFilterNode(Node):
                 f"internal error, ticking every {WATCHDOG_PERIOD_S} s: {err!r}",
                 throttle_duration_sec=1.0,
             )
-            due = self._now_ns() + WATCHDOG_PERIOD_NS
+            due = now + WATCHDOG_PERIOD_NS
         if due is None:
-            self._watchdog.cancel()
+            if self._armed_ns is not None:
+                self._watchdog.cancel()
+                self._armed_ns = None
             return
-        self._watchdog.timer_period_ns = max(due - self._now_ns(), MIN_WAKE_NS)
+        if due == self._armed_ns and not self._watchdog.is_canceled():
+            return  # already armed for it (a robot input that moved no deadline)
+        self._watchdog.timer_period_ns = max(due - now, MIN_WAKE_NS)
         self._watchdog.reset()
+        self._armed_ns = due
 
     def _input_callback(self, name: str, read: Callable[[Any, int], Any]) -> Callable[[Any], None]:
         def callback(msg: Any) -> None:
+            # A step's debug record only for a reader (filter_debug: now; ~/debug/: at 1 Hz).
+            self._session.debug_wanted = (
+                self._debug_wanted or self._debug_pub.get_subscription_count() > 0
+            )
             self._run(lambda now: self._session.handle(name, read(msg, now), now))
 
         return callback
 
     def _on_watchdog(self) -> None:
+        self._armed_ns = None  # fired: a periodic timer, re-armed (or cancelled) by _schedule
         self._run(self._session.tick)
 
     def _on_diagnostics(self) -> None:
