@@ -136,7 +136,12 @@ def run_tests(colcon: str, colcon_args: list[str], workspace: Path | None = None
         )
         for n, selection in enumerate(queues(workspace), 1)
     ]
-    statuses = [process.wait() for process in processes]
+    try:
+        statuses = [process.wait() for process in processes]
+    except KeyboardInterrupt:  # Ctrl-C reached the colcon processes too (one process group)
+        for process in processes:
+            process.wait()
+        return 130
     return next((status for status in statuses if status != 0), 0)
 
 
