@@ -430,7 +430,7 @@ def _p99(latencies: list[np.ndarray]) -> float | None:
 def bench_processes(quick: bool, log_dir: Path) -> bool:
     """The issue's figures: filter vs relay (p99 at 60 Hz, answered at 1 kHz, CPU at the
     pipeline's rates), then the executor variants. False when a node did not start."""
-    n60, n1k, window_s, blocks = (60, 500, 2.0, 2) if quick else (600, 3000, 20.0, 3)
+    n60, n1k, window_s, blocks = (120, 1000, 3.0, 2) if quick else (600, 3000, 20.0, 3)
     driver = Driver()
     nodes = {
         "filter": NodeProcess("filter", filter_argv("/bench_filter"), log_dir),
