@@ -23,6 +23,7 @@ __all__ = [
     "LogEvent",
     "SessionOutput",
     "SolverFlags",
+    "StepRecord",
     "Throttle",
     "merge",
 ]
@@ -42,7 +43,25 @@ class LogEvent:
 
 
 @dataclass(frozen=True, slots=True)
-class FilterDebug:
+class StepRecord:
+    """A per-DOF record of one filter step of a channel: its ``stamp_ns``, the ``channel`` and
+    its DOF ``labels``; each subclass adds its per-DOF arrays, each ``(len(labels),)``."""
+
+    stamp_ns: int
+    channel: str
+    labels: tuple[str, ...]
+
+    @classmethod
+    def _joined(cls, channel: str, steps: tuple[Any, ...], rows: tuple[str, ...]) -> Any:
+        """The steps of several channels as one record of ``cls``: the first one's stamp, the
+        labels and each of ``rows`` concatenated in order."""
+        labels = tuple(label for step in steps for label in step.labels)
+        joined = {name: np.concatenate([getattr(step, name) for step in steps]) for name in rows}
+        return cls(steps[0].stamp_ns, channel, labels, **joined)
+
+
+@dataclass(frozen=True, slots=True)
+class FilterDebug(StepRecord):
     """One filter step's internals, per DOF of its channel (``labels``).
 
     ``e_r`` (coefficient of restitution e_R, Eq. 2), ``e_c`` (Eq. 2 with the command c),
@@ -55,9 +74,6 @@ class FilterDebug:
     :mod:`we_filter.diagnostics`).
     """
 
-    stamp_ns: int
-    channel: str
-    labels: tuple[str, ...]
     e_r: npt.NDArray[np.float64]
     e_c: npt.NDArray[np.float64]
     effort: npt.NDArray[np.float64]
@@ -72,7 +88,7 @@ class FilterDebug:
         rows = ("e_r", "e_c", "effort", "accepted")
         if all(d.u_h is not None and d.u_r is not None and d.u_con is not None for d in debugs):
             rows += ("u_h", "u_r", "u_con")
-        return _join(cls, channel, debugs, rows)
+        return cls._joined(channel, debugs, rows)
 
     def quantities(self) -> dict[str, npt.NDArray[np.float64]]:
         """Each quantity per DOF by its debug-topic name: ``u_h``, ``u_r`` (the inputs),
@@ -103,7 +119,7 @@ class FilterDebug:
 
 
 @dataclass(frozen=True, slots=True)
-class SolverFlags:
+class SolverFlags(StepRecord):
     """The numeric solver's outcome of one filter step (mode ``we_numeric``), per DOF of its
     channel (``labels``): the :class:`~we_filter.numeric.NumericResult` fields ``solved`` (Eq. 5
     rejected the DOF, Eq. 6 was solved by SLSQP), ``converged``, ``returned_x0`` (the command is
@@ -112,9 +128,6 @@ class SolverFlags:
     ``(len(labels),)``. Not published by the node (its ``filter_debug`` layout is every mode's).
     """
 
-    stamp_ns: int
-    channel: str
-    labels: tuple[str, ...]
     solved: npt.NDArray[np.bool_]
     converged: npt.NDArray[np.bool_]
     returned_x0: npt.NDArray[np.bool_]
@@ -125,7 +138,7 @@ class SolverFlags:
     def join(cls, channel: str, flags: tuple[SolverFlags, ...]) -> SolverFlags:
         """The steps of several channels as one, their DOFs in order (the first one's stamp)."""
         rows = ("solved", "converged", "returned_x0", "violated", "status")
-        return _join(cls, channel, flags, rows)
+        return cls._joined(channel, flags, rows)
 
 
 @dataclass(frozen=True, slots=True)
@@ -152,14 +165,6 @@ class SessionOutput:
 
 
 NOTHING = SessionOutput()
-
-
-def _join(cls: Any, channel: str, steps: tuple[Any, ...], rows: tuple[str, ...]) -> Any:
-    """``cls`` (a per-DOF record of one step) of several channels' steps as one: the first one's
-    stamp, the labels and each of ``rows`` concatenated in order."""
-    labels = tuple(label for step in steps for label in step.labels)
-    joined = {name: np.concatenate([getattr(step, name) for step in steps]) for name in rows}
-    return cls(steps[0].stamp_ns, channel, labels, **joined)
 
 
 def merge(*outputs: SessionOutput, events: tuple[LogEvent, ...] = ()) -> SessionOutput:
