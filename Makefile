@@ -113,7 +113,8 @@ operator-noise: setup
 	$(VENV)/bin/we_sweep --modes we passthrough --profiles aggressive \
 		--operator-param tremor=0.008,0.03 --operator-param reaction_delay=0.25,0.6 \
 		--episodes $(NOISE_EPISODES) --seed 0 --out $(RESULTS)/operator-noise --no-plots
-# we_numeric's solvers (SLSQP, trust-constr) and epsilon (0, 1e-6, 1e-3); trust-constr is slow.
+# we_numeric's solvers (SLSQP, trust-constr) and epsilon (0, 1e-6, 1e-3); trust-constr took 2-10x
+# SLSQP's wall time per step in results/solvers (episodes.csv, wall_time / steps).
 SOLVER_MODES    ?= we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3 we_numeric_tc \
 	we_numeric_tc_eps1e-6 we_numeric_tc_eps1e-3
 SOLVER_EPISODES ?= 30
@@ -123,13 +124,12 @@ solvers: setup
 # The committed runs of results/ (their sizes: what fitted on the loaded 2-core machine of issue
 # 20; the full sizes are the defaults above), then `make docs`.
 results: setup
-	$(MAKE) table1 RESULTS=results TABLE1_EPISODES=3 \
+	$(MAKE) table1 RESULTS=results TABLE1_EPISODES=30 \
 		EVAL_FLAGS="--no-plots --no-episode-list"
 	$(MAKE) operator-sweep RESULTS=results OPSWEEP_EPISODES=16 \
 		OPSWEEP_PARAMS="--operator-param overspeed_rate=3 --operator-param overspeed_factor=2.5,5"
 	$(MAKE) operator-noise RESULTS=results NOISE_EPISODES=6
-	$(MAKE) solvers RESULTS=results SOLVER_EPISODES=3 EVAL_FLAGS="--no-plots --no-episode-list" \
-		SOLVER_MODES="we_numeric we_numeric_eps1e-6 we_numeric_eps1e-3"
+	$(MAKE) solvers RESULTS=results SOLVER_EPISODES=3 EVAL_FLAGS="--no-plots --no-episode-list"
 	$(MAKE) docs
 table1-adaptive: setup
 	$(VENV)/bin/we_eval --modes we mda ocip_robot passthrough --episodes 30 --seed 0 \

@@ -481,8 +481,9 @@ def table_markdown(data: dict) -> str:
     lines.extend(_paired_rows(modes, names))
     if any(modes[m].get("numeric_solver") for m in names):
         lines.append(
-            "| Numeric solver (Eq. 6 by SLSQP): converged / returned x0 = u_R / violates the "
-            "e_c bound, share of the solved DOF-steps | "
+            "| Numeric solver (Eq. 6 by the mode's solver: SLSQP, trust-constr for "
+            "we_numeric_tc*): converged / returned x0 = u_R / violates the e_c bound, share of "
+            "the solved DOF-steps | "
             + " | ".join(_solver_cell(modes[m].get("numeric_solver")) for m in names)
             + " | | |"
         )
