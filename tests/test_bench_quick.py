@@ -6,8 +6,9 @@ stopped.
 
 The scripts run :data:`AT_ONCE` at a time, the longest first (:data:`EXPECTED_S`), each in a ROS
 domain of its own (the test's isolation is not passed on, so each script takes a fresh one): most
-of a quick run waits on a real-time rate, a discovery or a child process, which left one of the
-two cores idle when they ran one after the other.
+of a quick run waits on a real-time rate, a discovery or a child process, which left a core idle
+when they ran one after the other. Measured on the loaded 2-core machine, the whole file: 157 s
+one at a time, 73 s two at a time, 51 s three at a time.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ SCRIPTS = sorted((REPO / "bench").glob("bench_*.py"))
 # processes starting) several times that.
 QUICK_TIMEOUT_S = 300.0
 STOP_TIMEOUT_S = 10.0
-AT_ONCE = min(2, os.cpu_count() or 1)
+AT_ONCE = min(3, (os.cpu_count() or 1) + 1)  # one more than the cores: each run mostly waits
 # Quick-run wall times (s) measured on the loaded 2-core machine, for the order only (longest
 # first); a script not listed goes first.
 EXPECTED_S = {
