@@ -74,7 +74,8 @@ format: setup
 # (tests/test_colcon_workspace.py reads the copy's build/<pkg>/pytest.xml and import_origins.json;
 # WE_FILTER_REQUIRE_COLCON=1 makes a missing build or report a failure instead of a skip).
 # colcon test runs in two queues at once, one package each at a time (`we_standalone.py test`:
-# colcon's scheduler waited for dependencies' tests and left a core idle).
+# colcon's scheduler waited for dependencies' tests and left a core idle). pytest lists its 15
+# slowest tests before its summary (CI's budget: 10 minutes with set-up).
 # `cd ros2_ws && colcon build` still builds the repository's own workspace for development.
 STANDALONE   := tests/standalone/we_standalone.py
 STANDALONE_WS = $(shell python3 $(STANDALONE) path)
@@ -86,7 +87,7 @@ test: lint
 	cd $(STANDALONE_WS) && WE_SHARED_DIR=$(abspath $(CURDIR)/../shared) PYTHONPATH=$(CURDIR)/tests/standalone$${PYTHONPATH:+:$$PYTHONPATH} \
 		PYTEST_PLUGINS=we_standalone \
 		python3 $(CURDIR)/$(STANDALONE) test $(COLCON) $(COLCON_Q) && { $(COLCON) test-result --verbose || true; }
-	WE_FILTER_REQUIRE_COLCON=1 WE_FILTER_COLCON_WS=$(STANDALONE_WS) $(PY) -m pytest tests
+	WE_FILTER_REQUIRE_COLCON=1 WE_FILTER_COLCON_WS=$(STANDALONE_WS) $(PY) -m pytest tests --durations=15
 
 # The evaluation's figures of docs/evaluation.md, one command each (times on 2 cores in
 # docs/evaluation.md). Outputs in out/<target>.
