@@ -6,7 +6,7 @@
 #   docker compose -f docker/compose.yaml -f docker/compose.webcam.yaml up   # hand input: /dev/video0
 #   docker compose -f docker/compose.yaml run --rm test      # the test suite against real rclpy
 #
-# Settings (host environment): FILTER_MODE (we | mda | ocip_robot | passthrough, default we),
+# Settings (host environment): FILTER_MODE (we | mda | mda_per_dof | mda_scaled | ocip_robot | passthrough | we_numeric, default we),
 # HAND_MEDIA_DIR (host folder mounted read-only at /media, default ../media, i.e. media/ in the
 # repository), HAND_SOURCE (video file, image folder or device index as the hand tracker sees it,
 # default /media/hand.mp4), HAND_SOURCE_LOOP (restart the video at its end, default true; a

@@ -3,7 +3,7 @@
 # Replay: we_filter_replay IN OUT --ros-args --params-file <this file>
 /**/we_filter:
   ros__parameters:
-    # Filter: we (WE-Filter), mda (OCIP, zero post-rejection), ocip_robot (OCIP, robot post-rejection), passthrough (human action unchanged). Changing it resets the state. (one of we, mda, ocip_robot, passthrough)
+    # Filter: we (WE-Filter), mda (OCIP, zero post-rejection of the whole twist), mda_per_dof (OCIP's sign check and zero per DOF), mda_scaled (mda on the twist in fractions of the default speed limits 0.5 m/s, 1 rad/s), ocip_robot (OCIP, robot post-rejection), passthrough (human action unchanged), we_numeric (Eq. 6 by SLSQP; slower). Changing it resets the state. (one of we, mda, mda_per_dof, mda_scaled, ocip_robot, passthrough, we_numeric)
     mode: "we"
     # Robot mass m_R of the impact model (kg). (in [0.001, 1000.0])
     m_r: 0.5

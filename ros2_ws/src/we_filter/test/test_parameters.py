@@ -34,7 +34,7 @@ def test_every_default_passes_its_own_check():
         ("m_r", math.nan, "not finite"),
         ("max_linear", 10.5, r"not in \[0.0, 3.0\]: no arm we drive moves its tool faster"),
         ("diagnostics_window", 0, r"not in \[1, 100000\]"),
-        ("mode", "MDA", "not one of we, mda, ocip_robot, passthrough"),
+        ("mode", "MDA", "not one of we, mda, mda_per_dof, mda_scaled, ocip_robot, passthrough"),
     ],
 )
 def test_check_parameter_refuses_with_the_value_named(name, value, match):

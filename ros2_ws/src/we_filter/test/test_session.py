@@ -15,7 +15,7 @@ from we_filter.errors import WEFilterError
 from we_filter.factory import make_filter
 from we_filter.limiter import MAX_STEP_S, vector_norm
 from we_filter.output_state import State
-from we_filter.parameters import FilterSessionConfig
+from we_filter.parameters import NODE_MODES, FilterSessionConfig
 from we_filter.session import (
     DEBUG_ROWS,
     TWIST_LABELS,
@@ -1406,7 +1406,7 @@ def test_ocip_robot_substitutes_the_planners_twist_for_a_zero_human_twist_while_
     np.testing.assert_allclose(out[-1][1], R)  # the baseline's rule: the operator is there
 
 
-@pytest.mark.parametrize("mode", ["we", "mda", "ocip_robot", "passthrough", "we_numeric"])
+@pytest.mark.parametrize("mode", NODE_MODES)
 def test_hand_tracked_false_stops_every_mode_and_keeps_it_stopped(mode):
     s = defaults(mode=mode)
     human = np.zeros(6) if mode == "ocip_robot" else R  # ocip_robot: the planner's twist alone

@@ -37,7 +37,7 @@ __all__ = [
     "check_parameter",
 ]
 
-NODE_MODES = ("we", "mda", "ocip_robot", "passthrough", "we_numeric")
+NODE_MODES = ("we", "mda", "mda_per_dof", "mda_scaled", "ocip_robot", "passthrough", "we_numeric")
 # FilterSessionConfig(...) built in code also takes "mig", which needs the task-cost gradient per
 # step (FilterSession.on_human_twist(..., grad=...)); the node and the replay have no source for it.
 SESSION_MODES = MODES
@@ -48,10 +48,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
         "mode",
         "string",
         "we",
-        "Filter: we (WE-Filter), mda (OCIP, zero post-rejection), ocip_robot (OCIP, robot "
-        "post-rejection), passthrough (human action unchanged), we_numeric (WE-Filter with Eq. 6 "
-        "solved by SLSQP as the paper describes; slower, for comparison). Changing it resets the "
-        "state.",
+        "Filter: we (WE-Filter), mda (OCIP, zero post-rejection of the whole twist), mda_per_dof "
+        "(OCIP's sign check and zero per DOF), mda_scaled (mda on the twist in fractions of the "
+        "default speed limits 0.5 m/s, 1 rad/s), ocip_robot (OCIP, robot post-rejection), "
+        "passthrough (human action unchanged), we_numeric (WE-Filter with Eq. 6 solved by SLSQP "
+        "as the paper describes; slower, for comparison). Changing it resets the state.",
         choices=NODE_MODES,
     ),
     ParameterSpec(
