@@ -41,6 +41,7 @@ EXPECTED_S = {
     "bench_sim": 13,
     "bench_eval": 12,
     "bench_faults": 10,
+    "bench_output_gap": 8,
     "bench_hand_tracker": 3,
     "bench_filter_step": 1,
 }
