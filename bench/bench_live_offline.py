@@ -10,11 +10,12 @@ in one process on the simulated clock): the live operator's profile (sim_operato
 and of the successful ones, the outcomes, and the mean Eq. 7 and Eq. 8; then one ``compare``
 line per mode with both side by side.
 
-What "the same seed" means differs: the nodes give episode ``k`` the seed ``S + k`` (sim_robot's
-object yaw, robot_policy's goal noise, sim_operator's jitter each from it); the evaluation
-derives the three from ``SeedSequence(S, spawn_key=(k,))``. So the two run the same number of
-episodes of the same task, operator profile and filter, but not the same scenes episode by
-episode: agreement is in distribution (rates, means), not per episode.
+The nodes give live episode ``k`` the evaluation's seeds of episode ``k``
+(``we_common.episode_seeds(S, k)``, one function for both: sim_robot's scene, robot_policy's goal
+noise, sim_operator's random stream), so live episode ``k`` and offline episode ``k`` meet the same
+scene; they still differ by message timing. The lines printed are per mode; ``--out`` keeps
+both runs' summaries (live ``summary.json`` episodes, offline ``episodes.csv``) to compare
+episode by episode.
 
 ``--quick``: one episode of ``we`` with a time limit of :data:`QUICK_TIME_LIMIT_S` live and
 offline (it ends as a timeout before the task is done: the run checks that the script works, its
