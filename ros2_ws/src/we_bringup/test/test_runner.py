@@ -239,16 +239,21 @@ def test_summarize_a_missing_bag_exits_1_naming_it(tmp_path, capsys):
 
 # Each prints "up" once its signal handlers are in place (and, interruptible, inside its try):
 # _wait_up waits for it before a test signals the process.
+# A child installs Python's SIGINT handler itself, as every node does (we_common.node_main): a
+# child inherits an ignored SIGINT from a test run started in the background (`cmd &` in a
+# non-interactive shell), and Python then leaves SIGINT ignored.
 UP = "print('up', flush=True)\n"
-SLEEPER = "import time\n" + UP + "while True:\n    time.sleep(0.05)\n"
+HANDLER = "import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+LOOP = "while True:\n    time.sleep(0.05)\n"
+SLEEPER = "import time\n" + HANDLER + UP + LOOP
 INTERRUPTIBLE = (
-    "import time\ntry:\n    print('up', flush=True)\n    time.sleep(60)\n"
+    "import time\n" + HANDLER + "try:\n    print('up', flush=True)\n    time.sleep(60)\n"
     "except KeyboardInterrupt:\n    pass\n"
 )
-DEAF_TO_SIGINT = "import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n" + SLEEPER
+DEAF_TO_SIGINT = "import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n" + UP + LOOP
 DEAF = (
     "import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"
-    "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" + SLEEPER
+    "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" + UP + LOOP
 )
 
 
@@ -333,6 +338,7 @@ def test_kill_and_restart_run_the_same_command_again(tmp_path):
 def test_restart_refuses_a_running_process(tmp_path):
     with ProcessGroup([_python("node", SLEEPER)], env=os.environ, log_dir=tmp_path) as group:
         group.start()
+        _wait_up(group, "node")  # so that leaving the group stops it by SIGINT
         with pytest.raises(BringupError, match="still runs"):
             group.restart("node")
 
@@ -349,6 +355,7 @@ def test_children_do_not_get_the_terminals_ctrl_c(tmp_path):
     with ProcessGroup([_python("node", SLEEPER)], env=os.environ, log_dir=tmp_path) as group:
         group.start()
         assert os.getsid(group.process("node").pid) != os.getsid(0)
+        _wait_up(group, "node")  # so that leaving the group stops it by SIGINT
 
 
 def test_children_die_with_the_runner(tmp_path):
