@@ -19,7 +19,9 @@ destroying the node's entities: two threads tearing down one context, the race b
 shutdown hang seen in live runs. A signal wakes the executor through Python's wakeup fd
 (:func:`signal.set_wakeup_fd`), read by a small thread that ends the spin (:class:`_StopSignals`).
 A cleanup that still hangs after the spin ended is cut short after :data:`CLEANUP_TIMEOUT_S`, with
-the thread stacks on stderr (a guard only).
+the thread stacks on stderr and exit status 0 (a guard only); a cleanup stuck in a C call that
+holds the GIL, where that guard's Python thread cannot run, is ended :data:`GIL_FREE_GUARD_S`
+later by faulthandler's watchdog (its "Timeout" report, exit status :data:`EXIT_CLEANUP_HUNG`).
 """
 
 from __future__ import annotations
@@ -41,18 +43,35 @@ from rclpy.task import Future
 
 from we_common.parameters import RenamedParameterError
 
-__all__ = ["CLEANUP_TIMEOUT_S", "EXIT_BAD_ARGUMENTS", "EXIT_REFUSED", "spin_node"]
+__all__ = [
+    "CLEANUP_TIMEOUT_S",
+    "EXIT_BAD_ARGUMENTS",
+    "EXIT_CLEANUP_HUNG",
+    "EXIT_REFUSED",
+    "GIL_FREE_GUARD_S",
+    "spin_node",
+]
 
 EXIT_REFUSED = 1
 EXIT_BAD_ARGUMENTS = 2
 # destroy_node() + try_shutdown() take milliseconds. A guard only (see the module docstring): the
 # spin is over by then, so the node commands nothing; past this time the stacks go to stderr and
-# the process exits.
+# the process exits (status 0). GIL_FREE_GUARD_S later, a guard that needs no GIL ends a cleanup
+# stuck in a C call with EXIT_CLEANUP_HUNG (faulthandler's status).
 CLEANUP_TIMEOUT_S = 5.0
+GIL_FREE_GUARD_S = 2.0
+EXIT_CLEANUP_HUNG = 1
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
+    """Two guards, from now. At :data:`CLEANUP_TIMEOUT_S`: a timer thread says so, writes every
+    thread's stack to stderr and exits with status 0 (the spin is over). A timer thread needs the
+    GIL, so a cleanup stuck in a C call that holds it would outlive that guard (and the stop
+    signals, ignored by design: only SIGKILL would end it); :data:`GIL_FREE_GUARD_S` later,
+    faulthandler's watchdog, a C thread that needs no GIL, dumps the stacks ("Timeout") and exits
+    with :data:`EXIT_CLEANUP_HUNG`."""
+
     def give_up() -> None:
         print(
             f"{name}: [ERROR] shutdown cleanup did not finish within {CLEANUP_TIMEOUT_S} s; "
@@ -63,6 +82,9 @@ def _exit_if_cleanup_hangs(name: str) -> threading.Timer:
         faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
         os._exit(0)
 
+    faulthandler.dump_traceback_later(
+        CLEANUP_TIMEOUT_S + GIL_FREE_GUARD_S, exit=True, file=sys.stderr
+    )
     timer = threading.Timer(CLEANUP_TIMEOUT_S, give_up)
     timer.daemon = True
     timer.start()
@@ -166,6 +188,7 @@ def spin_node(
         if signals is not None:
             signals.close()  # after the cleanup: a second signal during it changed nothing
         watchdog.cancel()
+        faulthandler.cancel_dump_traceback_later()
     return 0
 
 
