@@ -26,14 +26,12 @@ import threading
 import time
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from we_bringup.errors import BringupError
 from we_bringup.message_types import message_class
+from we_common.node_main import spin_node
 
 from .relay import MAX_DELAY_S, LinkModel, LinkSettings
 
@@ -157,23 +155,10 @@ class RelayNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script: spin the relay until shutdown; status 1 when a parameter is refused."""
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = RelayNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (BringupError, InvalidParameterTypeException, InvalidParameterValueException) as err:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f"refusing to start: {err}")
-        status = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    """Console script: spin the relay until shutdown, as every node of the project does
+    (``we_common.node_main.spin_node``: SIGINT ends the spin in this thread, so no signal thread
+    shuts the context down under the executor); status 1 when a parameter is refused."""
+    return spin_node(RelayNode, name=NODE_NAME, refused=(BringupError,), args=args)
 
 
 if __name__ == "__main__":
